@@ -1,0 +1,459 @@
+//! Batched inputs, options and outputs, and the batched evaluation itself.
+//!
+//! Arrays are flat, row-major slices over samples: `theta` holds `N × n` values (sample `s`,
+//! link `i` at `s * n + i - 1`), `contact_forces` holds `N × C × 2`, and so on. Leading batch
+//! dimensions (trials × time) are flattened by the caller. The number of samples `N` is
+//! `theta.len() / n`.
+//!
+//! The evaluation checks every shape and every muscle tension first, then runs the per-sample
+//! kernel of [`crate::engine`] over chunks of samples, optionally on several threads, with one
+//! scratch buffer per worker and no allocation per sample. A NaN or infinity in one sample's
+//! kinematics or loads makes that sample's outputs NaN and touches no other sample.
+
+use rayon::prelude::*;
+
+use crate::engine::{Kernel, Scratch};
+use crate::error::{Error, Result};
+use crate::model::Chain;
+
+/// Which of the paper's two data sets the joint loads are computed from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Formulation {
+    /// Eqs. (9) and (23): the loads on the links distal to each joint. The base load is
+    /// never used.
+    #[default]
+    Distal,
+    /// Eqs. (10) and (24): the base load (its weight and contact force) and the loads on the
+    /// links proximal to each joint for the joint force; Eq. (24) also uses every link's loads.
+    Proximal,
+}
+
+/// The frame in which per-sample contact points are given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum PointFrame {
+    /// In the frame of the body the contact acts on (world frame for the base).
+    #[default]
+    Link,
+    /// In the world frame (origin `J_1`).
+    World,
+}
+
+/// How many threads a batch runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Parallelism {
+    /// The calling thread only.
+    Sequential,
+    /// Rayon's global pool (all cores unless `RAYON_NUM_THREADS` says otherwise).
+    #[default]
+    AllCores,
+    /// A pool of exactly this many threads (≥ 1).
+    Threads(usize),
+}
+
+/// Evaluation options.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Options {
+    /// Distal (default) or proximal data set.
+    pub formulation: Formulation,
+    /// Threads over chunks of samples.
+    pub parallelism: Parallelism,
+}
+
+impl Options {
+    /// Default options with the given formulation.
+    pub fn with_formulation(formulation: Formulation) -> Self {
+        Options { formulation, ..Default::default() }
+    }
+}
+
+/// Per-sample inputs of a batch, as row-major views. Optional inputs default to zero
+/// (contact points default to the model's).
+#[derive(Debug, Clone, Copy)]
+pub struct Inputs<'a> {
+    /// `N × n` absolute link angles θ_i, rad.
+    pub theta: &'a [f64],
+    /// `N × n` angular velocities, rad/s.
+    pub theta_dot: &'a [f64],
+    /// `N × n` angular accelerations, rad/s².
+    pub theta_ddot: &'a [f64],
+    /// `N × M` muscle tensions, N (≥ 0).
+    pub muscle_forces: Option<&'a [f64]>,
+    /// `N × C × 2` contact forces, world frame, N.
+    pub contact_forces: Option<&'a [f64]>,
+    /// `N × C × 2` contact application points, m, in `contact_point_frame`.
+    pub contact_points: Option<&'a [f64]>,
+    /// Frame of `contact_points`.
+    pub contact_point_frame: PointFrame,
+    /// `N × C` free moments (pure couples) of the contacts, N·m, counter-clockwise positive.
+    pub contact_moments: Option<&'a [f64]>,
+    /// `N × 2` world-frame acceleration of `J_1` (the base translates without rotating), m/s².
+    pub base_acceleration: Option<&'a [f64]>,
+}
+
+impl<'a> Inputs<'a> {
+    /// Kinematics only; every load defaults to zero.
+    pub fn new(theta: &'a [f64], theta_dot: &'a [f64], theta_ddot: &'a [f64]) -> Self {
+        Inputs {
+            theta,
+            theta_dot,
+            theta_ddot,
+            muscle_forces: None,
+            contact_forces: None,
+            contact_points: None,
+            contact_point_frame: PointFrame::Link,
+            contact_moments: None,
+            base_acceleration: None,
+        }
+    }
+    /// With muscle tensions (`N × M`).
+    pub fn muscle_forces(mut self, v: &'a [f64]) -> Self {
+        self.muscle_forces = Some(v);
+        self
+    }
+    /// With contact forces (`N × C × 2`).
+    pub fn contact_forces(mut self, v: &'a [f64]) -> Self {
+        self.contact_forces = Some(v);
+        self
+    }
+    /// With per-sample contact points (`N × C × 2`) in the given frame.
+    pub fn contact_points(mut self, v: &'a [f64], frame: PointFrame) -> Self {
+        self.contact_points = Some(v);
+        self.contact_point_frame = frame;
+        self
+    }
+    /// With contact free moments (`N × C`).
+    pub fn contact_moments(mut self, v: &'a [f64]) -> Self {
+        self.contact_moments = Some(v);
+        self
+    }
+    /// With a base acceleration (`N × 2`).
+    pub fn base_acceleration(mut self, v: &'a [f64]) -> Self {
+        self.base_acceleration = Some(v);
+        self
+    }
+
+    /// Number of samples, checking that `theta` holds a whole number of them.
+    pub fn n_samples(&self, chain: &Chain) -> Result<usize> {
+        let n = chain.n_links();
+        if self.theta.len() % n != 0 {
+            return Err(Error::Shape {
+                argument: "theta".into(),
+                expected: format!("a multiple of {n} values (samples x {n} links)"),
+                found: format!("{} values", self.theta.len()),
+            });
+        }
+        Ok(self.theta.len() / n)
+    }
+
+    /// Check every shape against the chain and every tension's sign; return `N`.
+    pub fn validate(&self, chain: &Chain) -> Result<usize> {
+        let n = chain.n_links();
+        let big_n = self.n_samples(chain)?;
+        let m = chain.n_muscles();
+        let c = chain.n_contacts();
+        let check = |argument: &str, v: Option<&[f64]>, per: usize, what: &str| -> Result<()> {
+            match v {
+                Some(v) if v.len() != big_n * per => Err(Error::Shape {
+                    argument: argument.into(),
+                    expected: format!("{} values ({big_n} samples x {what})", big_n * per),
+                    found: format!("{} values", v.len()),
+                }),
+                _ => Ok(()),
+            }
+        };
+        check("theta_dot", Some(self.theta_dot), n, &format!("{n} links"))?;
+        check("theta_ddot", Some(self.theta_ddot), n, &format!("{n} links"))?;
+        check("muscle_forces", self.muscle_forces, m, &format!("{m} muscles"))?;
+        check("contact_forces", self.contact_forces, 2 * c, &format!("{c} contacts x 2"))?;
+        check("contact_points", self.contact_points, 2 * c, &format!("{c} contacts x 2"))?;
+        check("contact_moments", self.contact_moments, c, &format!("{c} contacts"))?;
+        check("base_acceleration", self.base_acceleration, 2, "2")?;
+        if let Some(t) = self.muscle_forces {
+            if let Some(pos) = t.iter().position(|&x| x < 0.0) {
+                let muscle = pos % m;
+                return Err(Error::NegativeTension {
+                    sample: pos / m,
+                    muscle,
+                    name: chain.muscle_names()[muscle].to_owned(),
+                    found: t[pos],
+                });
+            }
+        }
+        Ok(big_n)
+    }
+}
+
+/// Caller-provided output buffers. Each is optional: only the outputs given are written.
+/// Sizes: `N × n` for torques, `N × n × 2` for joint forces and centre-of-mass accelerations,
+/// `N × 2` for the force residual. Joint `k` is stored at index `k - 1`.
+#[derive(Debug, Default)]
+pub struct OutputsMut<'a> {
+    /// τ_k required by the dynamics, Eq. (23) or (24) (Eq. (13) for τ_n).
+    pub joint_torque: Option<&'a mut [f64]>,
+    /// Φ_{k-1,k}, force on body k−1 exerted by link k at J_k, world frame, Eqs. (8)–(11).
+    pub joint_force: Option<&'a mut [f64]>,
+    /// F^M_{k-1,k}, the resultant of the muscles spanning joint k on the distal side, Eq. (12).
+    pub spanning_muscle_force: Option<&'a mut [f64]>,
+    /// joint_force − spanning_muscle_force: the classical intersegmental force.
+    pub intersegmental_force: Option<&'a mut [f64]>,
+    /// τ_k produced by the given muscle tensions, Eq. (22).
+    pub muscle_torque: Option<&'a mut [f64]>,
+    /// joint_torque − muscle_torque.
+    pub residual_torque: Option<&'a mut [f64]>,
+    /// E, the residual of the whole-system force balance, Eq. (4).
+    pub force_residual: Option<&'a mut [f64]>,
+    /// a_{C_i}, Eq. (5), relative to the (possibly translating) base frame.
+    pub com_acceleration: Option<&'a mut [f64]>,
+}
+
+/// Owned outputs of a batch (every output of SPEC §3), row-major over samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outputs {
+    /// Number of samples N.
+    pub n_samples: usize,
+    /// Number of links n.
+    pub n_links: usize,
+    /// `N × n`: τ_k required by the dynamics, Eq. (23) (distal) or (24) (proximal).
+    pub joint_torque: Vec<f64>,
+    /// `N × n × 2`: Φ_{k-1,k}, world frame, Eq. (9) (distal) or (10) (proximal).
+    pub joint_force: Vec<f64>,
+    /// `N × n × 2`: F^M_{k-1,k}, Eq. (12).
+    pub spanning_muscle_force: Vec<f64>,
+    /// `N × n × 2`: joint_force − spanning_muscle_force.
+    pub intersegmental_force: Vec<f64>,
+    /// `N × n`: τ_k of the given muscle tensions, Eq. (22).
+    pub muscle_torque: Vec<f64>,
+    /// `N × n`: joint_torque − muscle_torque.
+    pub residual_torque: Vec<f64>,
+    /// `N × 2`: E, residual of Eq. (4).
+    pub force_residual: Vec<f64>,
+    /// `N × n × 2`: a_{C_i}, Eq. (5).
+    pub com_acceleration: Vec<f64>,
+}
+
+impl Outputs {
+    /// Zeroed outputs for `n_samples` samples of an `n_links` chain.
+    pub fn zeros(n_samples: usize, n_links: usize) -> Self {
+        let t = n_samples * n_links;
+        Outputs {
+            n_samples,
+            n_links,
+            joint_torque: vec![0.0; t],
+            joint_force: vec![0.0; 2 * t],
+            spanning_muscle_force: vec![0.0; 2 * t],
+            intersegmental_force: vec![0.0; 2 * t],
+            muscle_torque: vec![0.0; t],
+            residual_torque: vec![0.0; t],
+            force_residual: vec![0.0; 2 * n_samples],
+            com_acceleration: vec![0.0; 2 * t],
+        }
+    }
+
+    /// Every buffer, as caller-provided outputs.
+    pub fn as_mut(&mut self) -> OutputsMut<'_> {
+        OutputsMut {
+            joint_torque: Some(&mut self.joint_torque),
+            joint_force: Some(&mut self.joint_force),
+            spanning_muscle_force: Some(&mut self.spanning_muscle_force),
+            intersegmental_force: Some(&mut self.intersegmental_force),
+            muscle_torque: Some(&mut self.muscle_torque),
+            residual_torque: Some(&mut self.residual_torque),
+            force_residual: Some(&mut self.force_residual),
+            com_acceleration: Some(&mut self.com_acceleration),
+        }
+    }
+}
+
+/// Samples per work item when running on several threads.
+const CHUNK: usize = 512;
+
+impl OutputsMut<'_> {
+    fn check(&self, big_n: usize, n: usize) -> Result<()> {
+        let t = big_n * n;
+        let items: [(&str, &Option<&mut [f64]>, usize, &str); 8] = [
+            ("joint_torque", &self.joint_torque, t, "samples x links"),
+            ("joint_force", &self.joint_force, 2 * t, "samples x links x 2"),
+            ("spanning_muscle_force", &self.spanning_muscle_force, 2 * t, "samples x links x 2"),
+            ("intersegmental_force", &self.intersegmental_force, 2 * t, "samples x links x 2"),
+            ("muscle_torque", &self.muscle_torque, t, "samples x links"),
+            ("residual_torque", &self.residual_torque, t, "samples x links"),
+            ("force_residual", &self.force_residual, 2 * big_n, "samples x 2"),
+            ("com_acceleration", &self.com_acceleration, 2 * t, "samples x links x 2"),
+        ];
+        for (argument, buf, len, what) in items {
+            if let Some(b) = buf {
+                if b.len() != len {
+                    return Err(Error::Shape {
+                        argument: argument.into(),
+                        expected: format!("{len} values ({what})"),
+                        found: format!("{} values", b.len()),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Split off the first `samples` samples.
+    fn split_front(self, samples: usize, n: usize) -> (Self, Self) {
+        fn sp(b: Option<&mut [f64]>, at: usize) -> (Option<&mut [f64]>, Option<&mut [f64]>) {
+            match b {
+                Some(b) => {
+                    let (x, y) = b.split_at_mut(at);
+                    (Some(x), Some(y))
+                }
+                None => (None, None),
+            }
+        }
+        let t = samples * n;
+        let (a0, b0) = sp(self.joint_torque, t);
+        let (a1, b1) = sp(self.joint_force, 2 * t);
+        let (a2, b2) = sp(self.spanning_muscle_force, 2 * t);
+        let (a3, b3) = sp(self.intersegmental_force, 2 * t);
+        let (a4, b4) = sp(self.muscle_torque, t);
+        let (a5, b5) = sp(self.residual_torque, t);
+        let (a6, b6) = sp(self.force_residual, 2 * samples);
+        let (a7, b7) = sp(self.com_acceleration, 2 * t);
+        (
+            OutputsMut {
+                joint_torque: a0,
+                joint_force: a1,
+                spanning_muscle_force: a2,
+                intersegmental_force: a3,
+                muscle_torque: a4,
+                residual_torque: a5,
+                force_residual: a6,
+                com_acceleration: a7,
+            },
+            OutputsMut {
+                joint_torque: b0,
+                joint_force: b1,
+                spanning_muscle_force: b2,
+                intersegmental_force: b3,
+                muscle_torque: b4,
+                residual_torque: b5,
+                force_residual: b6,
+                com_acceleration: b7,
+            },
+        )
+    }
+}
+
+fn pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> {
+    use std::collections::HashMap;
+    use std::sync::{Arc, Mutex, OnceLock};
+    static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
+    let pools = POOLS.get_or_init(|| Mutex::new(HashMap::new()));
+    let mut guard = pools.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(p) = guard.get(&threads) {
+        return Ok(p.clone());
+    }
+    let p = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::InvalidOption {
+        argument: "threads".into(),
+        expected: "a thread count the system can start".into(),
+        found: format!("{threads} ({e})"),
+    })?;
+    let p = Arc::new(p);
+    guard.insert(threads, p.clone());
+    Ok(p)
+}
+
+/// Evaluate every requested output for a batch, writing into caller-provided buffers.
+///
+/// Shapes and tensions are checked before anything is written. A muscle whose attachment
+/// points coincide in some sample is reported (the first such sample) after the batch ran;
+/// the buffers then hold partial results.
+pub fn inverse_dynamics_into(chain: &Chain, inputs: &Inputs<'_>, options: &Options, out: OutputsMut<'_>) -> Result<()> {
+    let big_n = inputs.validate(chain)?;
+    let n = chain.n_links();
+    out.check(big_n, n)?;
+    let kernel = Kernel::new(chain, inputs, options.formulation);
+    let threads = match options.parallelism {
+        Parallelism::Sequential => 1,
+        Parallelism::AllCores => rayon::current_num_threads(),
+        Parallelism::Threads(0) => {
+            return Err(Error::InvalidOption {
+                argument: "threads".into(),
+                expected: "a thread count >= 1".into(),
+                found: "0".into(),
+            })
+        }
+        Parallelism::Threads(t) => t,
+    };
+    if threads <= 1 || big_n <= CHUNK {
+        let mut scratch = Scratch::new(chain);
+        return kernel.run(&mut scratch, 0, big_n, out);
+    }
+    // Cut the outputs into chunks of samples, then run the chunks in parallel.
+    let mut chunks = Vec::with_capacity(big_n.div_ceil(CHUNK));
+    let mut rest = out;
+    let mut start = 0;
+    while start < big_n {
+        let len = CHUNK.min(big_n - start);
+        let (head, tail) = rest.split_front(len, n);
+        chunks.push((start, len, head));
+        rest = tail;
+        start += len;
+    }
+    let work = || {
+        chunks
+            .into_par_iter()
+            .map_init(|| Scratch::new(chain), |scratch, (start, len, o)| kernel.run(scratch, start, start + len, o))
+            .reduce(|| Ok(()), first_error)
+    };
+    match options.parallelism {
+        Parallelism::Threads(t) => pool(t)?.install(work),
+        _ => work(),
+    }
+}
+
+/// Of two chunk results, the error of the earlier sample.
+fn first_error(a: Result<()>, b: Result<()>) -> Result<()> {
+    match (a, b) {
+        (Ok(()), r) | (r, Ok(())) => r,
+        (Err(x), Err(y)) => {
+            let s = |e: &Error| match e {
+                Error::CoincidentAttachments { sample, .. } => *sample,
+                _ => usize::MAX,
+            };
+            if s(&y) < s(&x) {
+                Err(y)
+            } else {
+                Err(x)
+            }
+        }
+    }
+}
+
+/// Evaluate every output of SPEC §3 for a batch and return them.
+///
+/// # Example
+///
+/// ```
+/// use jointload::{inverse_dynamics, Chain, ChainSpec, Inputs, Link, Options};
+/// // One link hanging still: the joint carries its weight, the torque holds it level.
+/// let chain = Chain::new(ChainSpec {
+///     links: vec![Link::new("rod", 1.0, 2.0, [0.5, 0.0], 0.1)],
+///     ..Default::default()
+/// })
+/// .unwrap();
+/// let out = inverse_dynamics(&chain, &Inputs::new(&[0.0], &[0.0], &[0.0]), &Options::default()).unwrap();
+/// // τ_1 = m g l_C = 2 · 9.81 · 0.5, counter-clockwise.
+/// assert!((out.joint_torque[0] - 9.81).abs() < 1e-12);
+/// // Φ_{0,1}: the rod pulls the base down with its weight.
+/// assert!((out.joint_force[1] + 2.0 * 9.81).abs() < 1e-12);
+/// ```
+pub fn inverse_dynamics(chain: &Chain, inputs: &Inputs<'_>, options: &Options) -> Result<Outputs> {
+    let big_n = inputs.validate(chain)?;
+    let mut out = Outputs::zeros(big_n, chain.n_links());
+    inverse_dynamics_into(chain, inputs, options, out.as_mut())?;
+    Ok(out)
+}
+
+impl Chain {
+    /// [`inverse_dynamics`] on this chain.
+    pub fn inverse_dynamics(&self, inputs: &Inputs<'_>, options: &Options) -> Result<Outputs> {
+        inverse_dynamics(self, inputs, options)
+    }
+}

@@ -1,0 +1,312 @@
+//! The fast per-sample kernel: the paper's closed forms reordered with prefix and suffix
+//! sums, O(n + M + C) per sample.
+//!
+//! With the per-body load
+//! $$\vec D_i = m_i\,\vec a_{C_i} - m_i\,\vec g - \sum_{c \in i} \vec R_c \qquad (i = 0..n,\ \vec a_{C_0} = 0)$$
+//! and its suffix and prefix sums $\vec S_k = \sum_{i \ge k} \vec D_i$,
+//! $\vec P_k = \sum_{i \le k} \vec D_i$:
+//!
+//! * Eq. (9), distal: $\vec\Phi_{k-1,k} = -\vec S_k + \vec F^M_{k-1,k}$;
+//! * Eq. (10), proximal: $\vec\Phi_{k-1,k} = \vec P_{k-1} + \vec F^M_{k-1,k}$;
+//! * Eq. (4): $\vec E = -\vec P_n$;
+//! * Eq. (20) (distal differences, and Eq. (13) at k = n):
+//!   $\tau_k = \tau_{k+1} + M_k + (l_k\hat u_k \times \vec S_{k+1})\cdot\hat k$;
+//! * Eq. (21) (proximal differences, with Eq. (13) for τ_n):
+//!   $\tau_k = \tau_{k+1} + M_k - (l_k\hat u_k \times \vec P_k)\cdot\hat k$;
+//!
+//! where $M_k = I_{C_k}\ddot\theta_k + (\vec{J_kC_k} \times m_k(\vec a_{C_k} - \vec g))\cdot\hat k
+//! - \sum_{c\in k} [(\vec{J_kP_c} \times \vec R_c)\cdot\hat k + C_c]$ is link k's own moment
+//! about J_k (C_c the free moments). Eqs. (12) and (22) are difference arrays over each
+//! muscle's spanned joints: with $\vec F$ the force on the muscle's distal body at $P$,
+//! $\vec F^M_{k-1,k} = \sum \vec F$ and $\tau^M_k = \sum (P \times \vec F)\cdot\hat k -
+//! (J_k \times \sum\vec F)\cdot\hat k$ over the muscles spanning joint k.
+//!
+//! A base acceleration $\vec a_{J_1}$ replaces $\vec g$ by $\vec g - \vec a_{J_1}$ everywhere.
+
+use nalgebra::Vector2;
+
+use crate::batch::{Formulation, Inputs, OutputsMut, PointFrame};
+use crate::error::{Error, Result};
+use crate::model::Chain;
+
+type V2 = Vector2<f64>;
+
+/// Muscles whose attachment points are closer than this (m) have no defined line of action.
+pub const COINCIDENT_TOLERANCE: f64 = 1e-12;
+
+#[inline(always)]
+fn v(p: [f64; 2]) -> V2 {
+    V2::new(p[0], p[1])
+}
+
+/// `(a × b) · k̂`.
+#[inline(always)]
+fn cross(a: V2, b: V2) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// `k̂ × a`.
+#[inline(always)]
+fn perp(a: V2) -> V2 {
+    V2::new(-a.y, a.x)
+}
+
+/// Per-worker scratch: O(n) vectors reused for every sample.
+pub struct Scratch {
+    u: Vec<V2>,
+    j: Vec<V2>,
+    ac: Vec<V2>,
+    d: Vec<V2>,
+    m_own: Vec<f64>,
+    prefix: Vec<V2>,
+    // Difference arrays over joints 1..=n+1 for Eqs. (12), (22).
+    df: Vec<V2>,
+    dpf: Vec<f64>,
+}
+
+impl Scratch {
+    /// Scratch sized for a chain.
+    pub fn new(chain: &Chain) -> Self {
+        let b = chain.n_links() + 2;
+        Scratch {
+            u: vec![V2::zeros(); b],
+            j: vec![V2::zeros(); b],
+            ac: vec![V2::zeros(); b],
+            d: vec![V2::zeros(); b],
+            m_own: vec![0.0; b],
+            prefix: vec![V2::zeros(); b],
+            df: vec![V2::zeros(); b],
+            dpf: vec![0.0; b],
+        }
+    }
+}
+
+/// The chain and the batch's input views, ready to evaluate samples.
+pub struct Kernel<'c, 'i> {
+    chain: &'c Chain,
+    inputs: Inputs<'i>,
+    formulation: Formulation,
+}
+
+impl<'c, 'i> Kernel<'c, 'i> {
+    /// A kernel over validated inputs.
+    pub fn new(chain: &'c Chain, inputs: &Inputs<'i>, formulation: Formulation) -> Self {
+        Kernel { chain, inputs: *inputs, formulation }
+    }
+
+    /// Evaluate samples `start..end`; `out` holds exactly those samples.
+    pub fn run(&self, sc: &mut Scratch, start: usize, end: usize, mut out: OutputsMut<'_>) -> Result<()> {
+        let mut first_err = None;
+        for s in start..end {
+            if let Err(e) = self.sample(sc, s) {
+                if first_err.is_none() {
+                    first_err = Some(e);
+                }
+            }
+            self.write(sc, s - start, &mut out);
+        }
+        match first_err {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// World position of a point given in body `b`'s frame.
+    #[inline(always)]
+    fn world(sc: &Scratch, b: usize, p: V2) -> V2 {
+        if b == 0 {
+            p
+        } else {
+            sc.j[b] + sc.u[b] * p.x + perp(sc.u[b]) * p.y
+        }
+    }
+
+    /// Compute one sample into the scratch.
+    fn sample(&self, sc: &mut Scratch, s: usize) -> Result<()> {
+        let ch = self.chain;
+        let inp = &self.inputs;
+        let n = ch.n_links();
+        let (l, m, com, ic) = (ch.lengths(), ch.masses(), ch.coms(), ch.inertias());
+        let mut g = v(ch.gravity());
+        if let Some(a) = inp.base_acceleration {
+            g -= V2::new(a[2 * s], a[2 * s + 1]);
+        }
+        let th = &inp.theta[s * n..(s + 1) * n];
+        let thd = &inp.theta_dot[s * n..(s + 1) * n];
+        let thdd = &inp.theta_ddot[s * n..(s + 1) * n];
+
+        // Kinematics, Eq. (5): J_{i+1} = J_i + l_i û_i, a_{J_{i+1}} = a_{J_i} + θ̈ l ŵ − θ̇² l û.
+        sc.d[0] = -g * m[0];
+        sc.m_own[0] = 0.0;
+        let mut j = V2::zeros();
+        let mut aj = V2::zeros();
+        for i in 1..=n {
+            let (sn, cs) = th[i - 1].sin_cos();
+            let u = V2::new(cs, sn);
+            let w = perp(u);
+            let (w1, w2) = (thdd[i - 1], thd[i - 1] * thd[i - 1]);
+            let r = u * com[i][0] + w * com[i][1];
+            let ac = aj + perp(r) * w1 - r * w2;
+            sc.u[i] = u;
+            sc.j[i] = j;
+            sc.ac[i] = ac;
+            let f = (ac - g) * m[i];
+            sc.d[i] = f;
+            sc.m_own[i] = ic[i] * w1 + cross(r, f);
+            j += u * l[i];
+            aj += w * (w1 * l[i]) - u * (w2 * l[i]);
+        }
+        sc.j[n + 1] = j;
+
+        // Contacts: their forces enter D_b, their moments about J_b enter M_b.
+        if inp.contact_forces.is_some() || inp.contact_moments.is_some() {
+            let nc = ch.n_contacts();
+            for c in 0..nc {
+                let b = ch.contact_bodies()[c];
+                let r = match inp.contact_forces {
+                    Some(f) => V2::new(f[2 * (s * nc + c)], f[2 * (s * nc + c) + 1]),
+                    None => V2::zeros(),
+                };
+                let moment = match inp.contact_moments {
+                    Some(mm) => mm[s * nc + c],
+                    None => 0.0,
+                };
+                let p = match inp.contact_points {
+                    Some(p) => {
+                        let q = V2::new(p[2 * (s * nc + c)], p[2 * (s * nc + c) + 1]);
+                        match inp.contact_point_frame {
+                            PointFrame::Link => Self::world(sc, b, q),
+                            PointFrame::World => q,
+                        }
+                    }
+                    None => Self::world(sc, b, v(ch.contact_points()[c])),
+                };
+                sc.d[b] -= r;
+                if b > 0 {
+                    sc.m_own[b] -= cross(p - sc.j[b], r) + moment;
+                }
+            }
+        }
+
+        // Muscles, Eqs. (12) and (22), as difference arrays over joints.
+        for k in 1..=n + 1 {
+            sc.df[k] = V2::zeros();
+            sc.dpf[k] = 0.0;
+        }
+        let mut err = Ok(());
+        if let Some(t) = inp.muscle_forces {
+            let nm = ch.n_muscles();
+            for (mi, mu) in ch.muscles().iter().enumerate() {
+                let tension = t[s * nm + mi];
+                if tension == 0.0 {
+                    continue;
+                }
+                let pp = Self::world(sc, mu.proximal, v(mu.proximal_point));
+                let pd = Self::world(sc, mu.distal, v(mu.distal_point));
+                let dvec = pp - pd;
+                let len = dvec.norm();
+                if len <= COINCIDENT_TOLERANCE {
+                    if err.is_ok() {
+                        err = Err(Error::CoincidentAttachments {
+                            sample: s,
+                            muscle: mi,
+                            name: ch.muscle_names()[mi].to_owned(),
+                            distance: len,
+                            tolerance: COINCIDENT_TOLERANCE,
+                        });
+                    }
+                    continue;
+                }
+                let f = dvec * (tension / len);
+                let pf = cross(pd, f);
+                sc.df[mu.proximal + 1] += f;
+                sc.df[mu.distal + 1] -= f;
+                sc.dpf[mu.proximal + 1] += pf;
+                sc.dpf[mu.distal + 1] -= pf;
+            }
+        }
+        // Turn the differences into per-joint sums, in place: df[k] = F^M_{k-1,k}, dpf[k] = τ^M_k.
+        let mut fsum = V2::zeros();
+        let mut pfsum = 0.0;
+        for k in 1..=n {
+            fsum += sc.df[k];
+            pfsum += sc.dpf[k];
+            sc.df[k] = fsum;
+            sc.dpf[k] = pfsum - cross(sc.j[k], fsum);
+        }
+        err
+    }
+
+    /// Write sample `s` (local index `o` in `out`) from the scratch.
+    fn write(&self, sc: &mut Scratch, o: usize, out: &mut OutputsMut<'_>) {
+        let n = self.chain.n_links();
+        let l = self.chain.lengths();
+        // prefix[k] = P_k = Σ_{i≤k} D_i.
+        let mut p = V2::zeros();
+        for k in 0..=n {
+            p += sc.d[k];
+            sc.prefix[k] = p;
+        }
+        let total = p;
+        match self.formulation {
+            Formulation::Distal => {
+                let mut tau = 0.0;
+                for k in (1..=n).rev() {
+                    // S_{k+1} = total − P_k.
+                    let s_next = total - sc.prefix[k];
+                    tau += sc.m_own[k] + l[k] * cross(sc.u[k], s_next);
+                    let s_k = total - sc.prefix[k - 1];
+                    put(sc, out, n, o, k, tau, -s_k);
+                }
+            }
+            Formulation::Proximal => {
+                let mut tau = sc.m_own[n];
+                put(sc, out, n, o, n, tau, sc.prefix[n - 1]);
+                for k in (1..n).rev() {
+                    tau += sc.m_own[k] - l[k] * cross(sc.u[k], sc.prefix[k]);
+                    put(sc, out, n, o, k, tau, sc.prefix[k - 1]);
+                }
+            }
+        }
+        if let Some(b) = out.force_residual.as_deref_mut() {
+            b[2 * o] = -total.x;
+            b[2 * o + 1] = -total.y;
+        }
+        if let Some(b) = out.com_acceleration.as_deref_mut() {
+            for i in 1..=n {
+                b[2 * (o * n + i - 1)] = sc.ac[i].x;
+                b[2 * (o * n + i - 1) + 1] = sc.ac[i].y;
+            }
+        }
+    }
+}
+
+/// Store joint k's outputs for local sample `o`: the required torque `tau` and the
+/// muscle-free part `phi0` of its force (F^M_{k-1,k} is added here).
+#[inline(always)]
+fn put(sc: &Scratch, out: &mut OutputsMut<'_>, n: usize, o: usize, k: usize, tau: f64, phi0: V2) {
+    let t = o * n + k - 1;
+    let fm = sc.df[k];
+    let tm = sc.dpf[k];
+    if let Some(b) = out.joint_torque.as_deref_mut() {
+        b[t] = tau;
+    }
+    if let Some(b) = out.muscle_torque.as_deref_mut() {
+        b[t] = tm;
+    }
+    if let Some(b) = out.residual_torque.as_deref_mut() {
+        b[t] = tau - tm;
+    }
+    if let Some(b) = out.joint_force.as_deref_mut() {
+        b[2 * t] = phi0.x + fm.x;
+        b[2 * t + 1] = phi0.y + fm.y;
+    }
+    if let Some(b) = out.spanning_muscle_force.as_deref_mut() {
+        b[2 * t] = fm.x;
+        b[2 * t + 1] = fm.y;
+    }
+    if let Some(b) = out.intersegmental_force.as_deref_mut() {
+        b[2 * t] = phi0.x;
+        b[2 * t + 1] = phi0.y;
+    }
+}

@@ -1,0 +1,187 @@
+//! The one error type of the crate.
+//!
+//! Every variant carries what was wrong: the argument (or model item) by name, what was
+//! expected and what was found, and the first offending index where there is one. Each
+//! variant belongs to one [`ErrorKind`]: a bad model, a bad array shape, or bad values.
+//!
+//! The enum is deliberately not `#[non_exhaustive]`: the Python bindings map it with one
+//! exhaustive `match`, so a new variant does not compile until it has been mapped.
+
+use std::fmt;
+
+/// The three families of bad input, as the Python package exposes them
+/// (`ModelError`, `ShapeError`, `InputError`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ErrorKind {
+    /// The chain description is not a valid model.
+    Model,
+    /// An input or output array has the wrong size.
+    Shape,
+    /// An input has a value outside its domain.
+    Input,
+}
+
+impl fmt::Display for ErrorKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            ErrorKind::Model => "model error",
+            ErrorKind::Shape => "shape error",
+            ErrorKind::Input => "input error",
+        })
+    }
+}
+
+/// Everything that can go wrong when building a chain or evaluating it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// The chain has no links.
+    #[error("links: expected at least one link, found none")]
+    NoLinks,
+
+    /// A model number is NaN or infinite.
+    #[error("{argument}: expected a finite number, found {found}")]
+    NonFinite {
+        /// Which model value, e.g. `links[2].mass`.
+        argument: String,
+        /// The value given.
+        found: f64,
+    },
+
+    /// A link mass is zero or negative.
+    #[error("{argument}: expected a mass > 0 kg, found {found}")]
+    NonPositiveMass {
+        /// e.g. `links[0].mass`.
+        argument: String,
+        /// The value given.
+        found: f64,
+    },
+
+    /// A length, an inertia or the base mass is negative.
+    #[error("{argument}: expected a value >= 0, found {found}")]
+    Negative {
+        /// e.g. `links[1].inertia`.
+        argument: String,
+        /// The value given.
+        found: f64,
+    },
+
+    /// A body (link or base) is referred to by a name the chain does not have.
+    #[error("{argument}: no body is named {name:?}; the bodies are {known:?}")]
+    UnknownBody {
+        /// e.g. `muscles[0].origin`.
+        argument: String,
+        /// The name given.
+        name: String,
+        /// The names the chain has, base first.
+        known: Vec<String>,
+    },
+
+    /// A body is referred to by an index outside `0..=n` (0 is the base).
+    #[error("{argument}: expected a body index in 0..={max} (0 is the base), found {found}")]
+    BodyIndexOutOfRange {
+        /// e.g. `contacts[1].link`.
+        argument: String,
+        /// The largest valid index, n.
+        max: usize,
+        /// The index given.
+        found: usize,
+    },
+
+    /// A muscle has both attachments on the same body.
+    #[error("muscles[{index}] ({muscle:?}): expected attachments on two different bodies, found both on {body:?}")]
+    MuscleOnOneBody {
+        /// Position of the muscle in the model.
+        index: usize,
+        /// Its name.
+        muscle: String,
+        /// The body both ends are on.
+        body: String,
+    },
+
+    /// Two items of one kind share a name.
+    #[error("{kind}: expected unique names, found {name:?} at positions {first} and {second}")]
+    DuplicateName {
+        /// `bodies`, `muscles` or `contacts`.
+        kind: &'static str,
+        /// The repeated name.
+        name: String,
+        /// Position of its first use.
+        first: usize,
+        /// Position of its second use.
+        second: usize,
+    },
+
+    /// An array has the wrong number of values.
+    #[error("{argument}: expected {expected}, found {found}")]
+    Shape {
+        /// The array, e.g. `theta_dot`.
+        argument: String,
+        /// What it should hold, e.g. `300 values (100 samples x 3 links)`.
+        expected: String,
+        /// What it holds.
+        found: String,
+    },
+
+    /// A muscle tension is negative.
+    #[error("muscle_forces: expected tensions >= 0 N, found {found} at sample {sample}, muscle {muscle} ({name:?})")]
+    NegativeTension {
+        /// First offending sample (flattened batch index).
+        sample: usize,
+        /// Index of the muscle.
+        muscle: usize,
+        /// Its name.
+        name: String,
+        /// The value given.
+        found: f64,
+    },
+
+    /// A muscle's two attachment points coincide in some sample: its line of action is
+    /// undefined.
+    #[error("theta: muscle {muscle} ({name:?}) has coincident attachment points at sample {sample} (distance {distance} m, expected > {tolerance} m)")]
+    CoincidentAttachments {
+        /// First offending sample (flattened batch index).
+        sample: usize,
+        /// Index of the muscle.
+        muscle: usize,
+        /// Its name.
+        name: String,
+        /// The distance between its attachment points in that sample.
+        distance: f64,
+        /// The smallest distance accepted.
+        tolerance: f64,
+    },
+
+    /// An option has a value outside its domain.
+    #[error("{argument}: expected {expected}, found {found}")]
+    InvalidOption {
+        /// e.g. `threads`.
+        argument: String,
+        /// What is accepted.
+        expected: String,
+        /// What was given.
+        found: String,
+    },
+}
+
+impl Error {
+    /// The family this error belongs to.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            Error::NoLinks
+            | Error::NonFinite { .. }
+            | Error::NonPositiveMass { .. }
+            | Error::Negative { .. }
+            | Error::UnknownBody { .. }
+            | Error::BodyIndexOutOfRange { .. }
+            | Error::MuscleOnOneBody { .. }
+            | Error::DuplicateName { .. } => ErrorKind::Model,
+            Error::Shape { .. } => ErrorKind::Shape,
+            Error::NegativeTension { .. } | Error::CoincidentAttachments { .. } | Error::InvalidOption { .. } => {
+                ErrorKind::Input
+            }
+        }
+    }
+}
+
+/// Result alias of the crate.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

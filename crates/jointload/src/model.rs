@@ -1,0 +1,481 @@
+//! The chain model: links, base, muscles, contacts and gravity, validated once.
+//!
+//! Bodies are numbered as in the paper: body 0 is the base ("link 0"), bodies `1..=n` are
+//! the links from the base outward. Joint `k` (`k = 1..=n`) joins body `k - 1` and body `k`
+//! at the point `J_k`; `J_1` is the world origin.
+//!
+//! Frames: the world frame has X horizontal, Y up and `k̂ = X̂ × Ŷ` out of the plane. The
+//! frame of link `i` has its origin at `J_i`, its x axis `û_i = (cos θ_i, sin θ_i)` toward
+//! `J_{i+1}` and its y axis `ŵ_i = k̂ × û_i`. The base frame is the world frame (origin `J_1`).
+//! Points on a link (centre of mass, muscle attachments, contact points) are given in that
+//! link's frame; points on the base in the world frame.
+//!
+//! A [`ChainSpec`] is the plain description (what users write, and what JSON holds); a
+//! [`Chain`] is a validated, immutable spec with every reference resolved to a body index.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Standard gravity along −Y, m/s².
+pub const DEFAULT_GRAVITY: [f64; 2] = [0.0, -9.81];
+
+/// A point given in polar form in a link frame: distance `r` from the frame origin and
+/// angle `angle` (radians, counter-clockwise from the frame's x axis). This is the paper's
+/// `(l_Ci, ε_Ci)` description of a centre of mass, or `(l_Ri, ε_Ri)` of a contact point.
+pub fn polar(r: f64, angle: f64) -> [f64; 2] {
+    [r * angle.cos(), r * angle.sin()]
+}
+
+/// A reference to a body: by name, or by index (0 is the base, `1..=n` the links).
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum BodyRef {
+    /// Body index: 0 is the base, `i` is link `i`.
+    Index(usize),
+    /// Body name (a link's or the base's).
+    Name(String),
+}
+
+impl From<usize> for BodyRef {
+    fn from(i: usize) -> Self {
+        BodyRef::Index(i)
+    }
+}
+impl From<&str> for BodyRef {
+    fn from(s: &str) -> Self {
+        BodyRef::Name(s.to_owned())
+    }
+}
+impl From<String> for BodyRef {
+    fn from(s: String) -> Self {
+        BodyRef::Name(s)
+    }
+}
+
+/// One rigid link of the chain.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Link {
+    /// Unique among the bodies.
+    pub name: String,
+    /// `l_i = |J_i J_{i+1}|`, m (≥ 0). The length of the last link enters no output.
+    pub length: f64,
+    /// `m_i`, kg (> 0).
+    pub mass: f64,
+    /// Centre of mass `C_i` in the link frame, m: `J_i C_i = com[0] û_i + com[1] ŵ_i`.
+    pub com: [f64; 2],
+    /// `I_Ci`, moment of inertia about the centre of mass, kg·m² (≥ 0).
+    pub inertia: f64,
+}
+
+impl Link {
+    /// A link from its parameters.
+    pub fn new(name: impl Into<String>, length: f64, mass: f64, com: [f64; 2], inertia: f64) -> Self {
+        Link { name: name.into(), length, mass, com, inertia }
+    }
+}
+
+/// The base ("link 0"): fixed, or translating with a given acceleration of `J_1`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Base {
+    /// Unique among the bodies.
+    pub name: String,
+    /// `m_0`, kg (≥ 0). Enters only the proximal formulation.
+    #[serde(default)]
+    pub mass: f64,
+    /// Centre of mass in the world frame, m. The base does not rotate, so its centre of mass
+    /// enters no output; it is kept so that a model file describes the body completely.
+    #[serde(default)]
+    pub com: [f64; 2],
+}
+
+impl Base {
+    /// A base from its parameters.
+    pub fn new(name: impl Into<String>, mass: f64, com: [f64; 2]) -> Self {
+        Base { name: name.into(), mass, com }
+    }
+}
+
+impl Default for Base {
+    fn default() -> Self {
+        Base { name: "base".to_owned(), mass: 0.0, com: [0.0, 0.0] }
+    }
+}
+
+/// Where a muscle is attached: a body and a point in that body's frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Attachment {
+    /// The body.
+    pub link: BodyRef,
+    /// The point, in the body's frame (world frame for the base), m.
+    pub point: [f64; 2],
+}
+
+impl<B: Into<BodyRef>> From<(B, [f64; 2])> for Attachment {
+    fn from((link, point): (B, [f64; 2])) -> Self {
+        Attachment { link: link.into(), point }
+    }
+}
+
+/// A muscle: a straight line of action between two attachments on different bodies. With
+/// tension `T ≥ 0`, the force on each attached body has magnitude `T` and points toward the
+/// other attachment. It spans every joint between its two bodies.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Muscle {
+    /// Unique among the muscles.
+    pub name: String,
+    /// One attachment (either end; the order does not matter).
+    pub origin: Attachment,
+    /// The other attachment.
+    pub insertion: Attachment,
+}
+
+impl Muscle {
+    /// A muscle from its two attachments.
+    pub fn new(name: impl Into<String>, origin: impl Into<Attachment>, insertion: impl Into<Attachment>) -> Self {
+        Muscle { name: name.into(), origin: origin.into(), insertion: insertion.into() }
+    }
+}
+
+/// A named contact on a body: per sample it carries a world-frame force, optionally its own
+/// application point and a free moment (pure couple).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Contact {
+    /// Unique among the contacts.
+    pub name: String,
+    /// The body it acts on (0 or the base's name for the base).
+    pub link: BodyRef,
+    /// Default application point in the body's frame (world frame for the base), m.
+    #[serde(default)]
+    pub point: [f64; 2],
+}
+
+impl Contact {
+    /// A contact from its body and default application point.
+    pub fn new(name: impl Into<String>, link: impl Into<BodyRef>, point: [f64; 2]) -> Self {
+        Contact { name: name.into(), link: link.into(), point }
+    }
+}
+
+fn default_gravity() -> [f64; 2] {
+    DEFAULT_GRAVITY
+}
+
+/// The plain description of a chain, as written by users and stored in JSON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChainSpec {
+    /// Links 1..=n, from the base outward.
+    pub links: Vec<Link>,
+    /// The base (link 0).
+    #[serde(default)]
+    pub base: Base,
+    /// Muscles, in the order their tensions are given.
+    #[serde(default)]
+    pub muscles: Vec<Muscle>,
+    /// Contacts, in the order their loads are given.
+    #[serde(default)]
+    pub contacts: Vec<Contact>,
+    /// World-frame gravity, m/s².
+    #[serde(default = "default_gravity")]
+    pub gravity: [f64; 2],
+}
+
+impl Default for ChainSpec {
+    fn default() -> Self {
+        ChainSpec {
+            links: Vec::new(),
+            base: Base::default(),
+            muscles: Vec::new(),
+            contacts: Vec::new(),
+            gravity: DEFAULT_GRAVITY,
+        }
+    }
+}
+
+/// A muscle with both ends resolved, ordered proximal → distal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedMuscle {
+    /// Body index of the proximal end (the smaller index).
+    pub proximal: usize,
+    /// Attachment point on the proximal body, in its frame.
+    pub proximal_point: [f64; 2],
+    /// Body index of the distal end (the larger index).
+    pub distal: usize,
+    /// Attachment point on the distal body, in its frame.
+    pub distal_point: [f64; 2],
+}
+
+impl ResolvedMuscle {
+    /// The joints it spans, `proximal + 1 ..= distal` (joint `k` joins bodies `k-1`, `k`).
+    pub fn spanned_joints(&self) -> std::ops::RangeInclusive<usize> {
+        self.proximal + 1..=self.distal
+    }
+    /// Whether it spans joint `k` (1-based).
+    pub fn spans(&self, k: usize) -> bool {
+        self.proximal < k && k <= self.distal
+    }
+}
+
+/// A validated, immutable chain. Build it with [`Chain::new`]; serialise it with serde
+/// (it is written and read as its [`ChainSpec`], and validated again when read).
+///
+/// Per-body arrays are indexed by body: index 0 is the base, `1..=n` the links.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "ChainSpec", into = "ChainSpec")]
+pub struct Chain {
+    spec: ChainSpec,
+    n: usize,
+    length: Vec<f64>,
+    mass: Vec<f64>,
+    com: Vec<[f64; 2]>,
+    inertia: Vec<f64>,
+    muscles: Vec<ResolvedMuscle>,
+    contact_body: Vec<usize>,
+    contact_point: Vec<[f64; 2]>,
+}
+
+impl TryFrom<ChainSpec> for Chain {
+    type Error = Error;
+    fn try_from(spec: ChainSpec) -> Result<Self> {
+        Chain::new(spec)
+    }
+}
+
+impl From<Chain> for ChainSpec {
+    fn from(c: Chain) -> Self {
+        c.spec
+    }
+}
+
+fn check_finite(argument: impl FnOnce() -> String, v: f64) -> Result<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::NonFinite { argument: argument(), found: v })
+    }
+}
+
+fn check_nonnegative(argument: impl Fn() -> String, v: f64) -> Result<()> {
+    check_finite(&argument, v)?;
+    if v < 0.0 {
+        return Err(Error::Negative { argument: argument(), found: v });
+    }
+    Ok(())
+}
+
+fn check_point(argument: impl Fn() -> String, p: [f64; 2]) -> Result<()> {
+    for (c, v) in p.iter().enumerate() {
+        check_finite(|| format!("{}[{c}]", argument()), *v)?;
+    }
+    Ok(())
+}
+
+fn check_unique<'a>(kind: &'static str, names: impl Iterator<Item = &'a str>) -> Result<()> {
+    let mut seen: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+    for (i, name) in names.enumerate() {
+        if let Some(&first) = seen.get(name) {
+            return Err(Error::DuplicateName { kind, name: name.to_owned(), first, second: i });
+        }
+        seen.insert(name, i);
+    }
+    Ok(())
+}
+
+impl Chain {
+    /// Validate a description and build the chain.
+    ///
+    /// Rejected (as [`Error`] variants of kind [`crate::ErrorKind::Model`]): no links,
+    /// non-finite numbers, link masses ≤ 0, negative lengths, inertias or base mass,
+    /// unknown body names or indices, a muscle with both ends on one body, duplicate names.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use jointload::{Chain, ChainSpec, Link, Muscle};
+    /// let chain = Chain::new(ChainSpec {
+    ///     links: vec![
+    ///         Link::new("upper_arm", 0.30, 2.0, [0.13, 0.0], 0.015),
+    ///         Link::new("forearm", 0.27, 1.5, [0.12, 0.0], 0.010),
+    ///     ],
+    ///     muscles: vec![Muscle::new("biceps", ("base", [0.0, 0.02]), ("forearm", [0.04, 0.01]))],
+    ///     ..Default::default()
+    /// })
+    /// .unwrap();
+    /// assert_eq!(chain.n_links(), 2);
+    /// assert_eq!(chain.spanned_joints(0), 1..=2);
+    /// ```
+    pub fn new(spec: ChainSpec) -> Result<Chain> {
+        if spec.links.is_empty() {
+            return Err(Error::NoLinks);
+        }
+        let n = spec.links.len();
+        // Bodies: base first, then the links.
+        check_unique(
+            "bodies",
+            std::iter::once(spec.base.name.as_str()).chain(spec.links.iter().map(|l| l.name.as_str())),
+        )?;
+        check_unique("muscles", spec.muscles.iter().map(|m| m.name.as_str()))?;
+        check_unique("contacts", spec.contacts.iter().map(|c| c.name.as_str()))?;
+
+        check_nonnegative(|| "base.mass".to_owned(), spec.base.mass)?;
+        check_point(|| "base.com".to_owned(), spec.base.com)?;
+        check_point(|| "gravity".to_owned(), spec.gravity)?;
+
+        let mut length = vec![0.0; n + 1];
+        let mut mass = vec![0.0; n + 1];
+        let mut com = vec![[0.0; 2]; n + 1];
+        let mut inertia = vec![0.0; n + 1];
+        mass[0] = spec.base.mass;
+        com[0] = spec.base.com;
+        for (i, l) in spec.links.iter().enumerate() {
+            check_nonnegative(|| format!("links[{i}].length"), l.length)?;
+            check_finite(|| format!("links[{i}].mass"), l.mass)?;
+            if l.mass <= 0.0 {
+                return Err(Error::NonPositiveMass { argument: format!("links[{i}].mass"), found: l.mass });
+            }
+            check_point(|| format!("links[{i}].com"), l.com)?;
+            check_nonnegative(|| format!("links[{i}].inertia"), l.inertia)?;
+            length[i + 1] = l.length;
+            mass[i + 1] = l.mass;
+            com[i + 1] = l.com;
+            inertia[i + 1] = l.inertia;
+        }
+
+        let names: Vec<String> =
+            std::iter::once(spec.base.name.clone()).chain(spec.links.iter().map(|l| l.name.clone())).collect();
+        let resolve = |argument: String, r: &BodyRef| -> Result<usize> {
+            match r {
+                BodyRef::Index(i) if *i <= n => Ok(*i),
+                BodyRef::Index(i) => Err(Error::BodyIndexOutOfRange { argument, max: n, found: *i }),
+                BodyRef::Name(s) => names.iter().position(|b| b == s).ok_or_else(|| Error::UnknownBody {
+                    argument,
+                    name: s.clone(),
+                    known: names.clone(),
+                }),
+            }
+        };
+
+        let mut muscles = Vec::with_capacity(spec.muscles.len());
+        for (mi, m) in spec.muscles.iter().enumerate() {
+            let a = resolve(format!("muscles[{mi}].origin"), &m.origin.link)?;
+            let b = resolve(format!("muscles[{mi}].insertion"), &m.insertion.link)?;
+            check_point(|| format!("muscles[{mi}].origin.point"), m.origin.point)?;
+            check_point(|| format!("muscles[{mi}].insertion.point"), m.insertion.point)?;
+            if a == b {
+                return Err(Error::MuscleOnOneBody { index: mi, muscle: m.name.clone(), body: names[a].clone() });
+            }
+            let (proximal, proximal_point, distal, distal_point) = if a < b {
+                (a, m.origin.point, b, m.insertion.point)
+            } else {
+                (b, m.insertion.point, a, m.origin.point)
+            };
+            muscles.push(ResolvedMuscle { proximal, proximal_point, distal, distal_point });
+        }
+
+        let mut contact_body = Vec::with_capacity(spec.contacts.len());
+        let mut contact_point = Vec::with_capacity(spec.contacts.len());
+        for (ci, c) in spec.contacts.iter().enumerate() {
+            contact_body.push(resolve(format!("contacts[{ci}].link"), &c.link)?);
+            check_point(|| format!("contacts[{ci}].point"), c.point)?;
+            contact_point.push(c.point);
+        }
+
+        Ok(Chain { spec, n, length, mass, com, inertia, muscles, contact_body, contact_point })
+    }
+
+    /// The description this chain was built from.
+    pub fn spec(&self) -> &ChainSpec {
+        &self.spec
+    }
+    /// Number of links `n` (the base not counted).
+    pub fn n_links(&self) -> usize {
+        self.n
+    }
+    /// Number of muscles `M`.
+    pub fn n_muscles(&self) -> usize {
+        self.muscles.len()
+    }
+    /// Number of contacts `C`.
+    pub fn n_contacts(&self) -> usize {
+        self.contact_body.len()
+    }
+    /// World-frame gravity.
+    pub fn gravity(&self) -> [f64; 2] {
+        self.spec.gravity
+    }
+    /// Link names, proximal to distal (the base excluded).
+    pub fn link_names(&self) -> Vec<&str> {
+        self.spec.links.iter().map(|l| l.name.as_str()).collect()
+    }
+    /// The base's name.
+    pub fn base_name(&self) -> &str {
+        &self.spec.base.name
+    }
+    /// Body names, base first.
+    pub fn body_names(&self) -> Vec<&str> {
+        std::iter::once(self.base_name()).chain(self.spec.links.iter().map(|l| l.name.as_str())).collect()
+    }
+    /// Name of body `i` (0 is the base).
+    pub fn body_name(&self, i: usize) -> &str {
+        if i == 0 {
+            self.base_name()
+        } else {
+            &self.spec.links[i - 1].name
+        }
+    }
+    /// Muscle names, in input order.
+    pub fn muscle_names(&self) -> Vec<&str> {
+        self.spec.muscles.iter().map(|m| m.name.as_str()).collect()
+    }
+    /// Contact names, in input order.
+    pub fn contact_names(&self) -> Vec<&str> {
+        self.spec.contacts.iter().map(|c| c.name.as_str()).collect()
+    }
+    /// Per-body lengths `l_i` (index 0, the base, is 0 and enters no output).
+    pub fn lengths(&self) -> &[f64] {
+        &self.length
+    }
+    /// Per-body masses `m_i` (index 0 is the base).
+    pub fn masses(&self) -> &[f64] {
+        &self.mass
+    }
+    /// Per-body centres of mass in the body frame (index 0: the base, world frame).
+    pub fn coms(&self) -> &[[f64; 2]] {
+        &self.com
+    }
+    /// Per-body moments of inertia about the centre of mass (index 0, the base, is 0).
+    pub fn inertias(&self) -> &[f64] {
+        &self.inertia
+    }
+    /// The muscles, resolved and ordered proximal → distal end.
+    pub fn muscles(&self) -> &[ResolvedMuscle] {
+        &self.muscles
+    }
+    /// Body index of each contact.
+    pub fn contact_bodies(&self) -> &[usize] {
+        &self.contact_body
+    }
+    /// Default application point of each contact, in its body's frame.
+    pub fn contact_points(&self) -> &[[f64; 2]] {
+        &self.contact_point
+    }
+    /// The joints muscle `m` spans (1-based joint numbers; joint `k` is stored at index `k-1`).
+    ///
+    /// # Panics
+    /// If `m >= n_muscles()`; use [`Chain::muscle_index`] to look a muscle up by name.
+    pub fn spanned_joints(&self, m: usize) -> std::ops::RangeInclusive<usize> {
+        self.muscles[m].spanned_joints()
+    }
+    /// Index of the muscle with this name.
+    pub fn muscle_index(&self, name: &str) -> Option<usize> {
+        self.spec.muscles.iter().position(|m| m.name == name)
+    }
+    /// Index of the contact with this name.
+    pub fn contact_index(&self, name: &str) -> Option<usize> {
+        self.spec.contacts.iter().position(|c| c.name == name)
+    }
+    /// Index of the body with this name (0 is the base).
+    pub fn body_index(&self, name: &str) -> Option<usize> {
+        self.body_names().iter().position(|b| *b == name)
+    }
+}
