@@ -2,24 +2,33 @@
 //! sums, O(n + M + C) per sample.
 //!
 //! With the per-body load
+//!
 //! $$\vec D_i = m_i\,\vec a_{C_i} - m_i\,\vec g - \sum_{c \in i} \vec R_c \qquad (i = 0..n,\ \vec a_{C_0} = 0)$$
-//! and its suffix and prefix sums $\vec S_k = \sum_{i \ge k} \vec D_i$,
-//! $\vec P_k = \sum_{i \le k} \vec D_i$:
 //!
-//! * Eq. (9), distal: $\vec\Phi_{k-1,k} = -\vec S_k + \vec F^M_{k-1,k}$;
-//! * Eq. (10), proximal: $\vec\Phi_{k-1,k} = \vec P_{k-1} + \vec F^M_{k-1,k}$;
-//! * Eq. (4): $\vec E = -\vec P_n$;
-//! * Eq. (20) (distal differences, and Eq. (13) at k = n):
-//!   $\tau_k = \tau_{k+1} + M_k + (l_k\hat u_k \times \vec S_{k+1})\cdot\hat k$;
-//! * Eq. (21) (proximal differences, with Eq. (13) for τ_n):
-//!   $\tau_k = \tau_{k+1} + M_k - (l_k\hat u_k \times \vec P_k)\cdot\hat k$;
+//! and its suffix and prefix sums $\vec S_k = \sum_{i \ge k} \vec D_i$ and
+//! $\vec P_k = \sum_{i \le k} \vec D_i$, the joint forces are
 //!
-//! where $M_k = I_{C_k}\ddot\theta_k + (\vec{J_kC_k} \times m_k(\vec a_{C_k} - \vec g))\cdot\hat k
-//! - \sum_{c\in k} [(\vec{J_kP_c} \times \vec R_c)\cdot\hat k + C_c]$ is link k's own moment
-//! about J_k (C_c the free moments). Eqs. (12) and (22) are difference arrays over each
-//! muscle's spanned joints: with $\vec F$ the force on the muscle's distal body at $P$,
-//! $\vec F^M_{k-1,k} = \sum \vec F$ and $\tau^M_k = \sum (P \times \vec F)\cdot\hat k -
-//! (J_k \times \sum\vec F)\cdot\hat k$ over the muscles spanning joint k.
+//! $$\vec\Phi_{k-1,k} = -\vec S_k + \vec F^M_{k-1,k} \quad\text{(Eq. 9, distal)},\qquad
+//! \vec\Phi_{k-1,k} = \vec P_{k-1} + \vec F^M_{k-1,k} \quad\text{(Eq. 10, proximal)},$$
+//!
+//! the residual of Eq. (4) is $\vec E = -\vec P_n$, and the joint torques follow from the
+//! moment equations of single links, Eq. (20) (distal; Eq. (13) at k = n) and Eq. (21)
+//! (proximal, with Eq. (13) for τ_n), summed from the distal end:
+//!
+//! $$\tau_k = \tau_{k+1} + M_k + (l_k\hat u_k \times \vec S_{k+1})\cdot\hat k \quad\text{(Eq. 23)},\qquad
+//! \tau_k = \tau_{k+1} + M_k - (l_k\hat u_k \times \vec P_k)\cdot\hat k \quad\text{(Eq. 24)},$$
+//!
+//! where link k's own moment about J_k is
+//!
+//! $$M_k = I_{C_k}\ddot\theta_k + \big(\vec{J_kC_k} \times m_k(\vec a_{C_k} - \vec g)\big)\cdot\hat k
+//! - \sum_{c\in k} \big[(\vec{J_kP_c} \times \vec R_c)\cdot\hat k + C_c\big]$$
+//!
+//! with $C_c$ the contacts' free moments. Eqs. (12) and (22) are difference arrays over each
+//! muscle's spanned joints: with $\vec F$ the force on a muscle's distal body at its
+//! attachment $P$, summed over the muscles spanning joint k,
+//!
+//! $$\vec F^M_{k-1,k} = \sum \vec F, \qquad
+//! \tau^M_k = \sum (P \times \vec F)\cdot\hat k - \Big(J_k \times \sum\vec F\Big)\cdot\hat k.$$
 //!
 //! A base acceleration $\vec a_{J_1}$ replaces $\vec g$ by $\vec g - \vec a_{J_1}$ everywhere.
 

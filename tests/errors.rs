@@ -1,0 +1,162 @@
+//! Every bad model and bad input of SPEC §5 returns its typed error, naming what was wrong.
+
+use jointload::{
+    inverse_dynamics, inverse_dynamics_into, Base, Chain, ChainSpec, Contact, Error, ErrorKind, Inputs, Link, Muscle,
+    Options, OutputsMut, Parallelism,
+};
+
+fn two_links() -> ChainSpec {
+    ChainSpec {
+        links: vec![Link::new("thigh", 0.45, 7.0, [0.2, 0.0], 0.1), Link::new("shank", 0.4, 3.0, [0.18, 0.01], 0.04)],
+        base: Base::new("pelvis", 10.0, [0.0, 0.1]),
+        muscles: vec![Muscle::new("rf", ("pelvis", [0.03, 0.05]), ("shank", [0.06, 0.03]))],
+        contacts: vec![Contact::new("ankle", "shank", [0.38, 0.0])],
+        gravity: [0.0, -9.81],
+    }
+}
+
+fn model_error(edit: impl FnOnce(&mut ChainSpec)) -> Error {
+    let mut spec = two_links();
+    edit(&mut spec);
+    let e = Chain::new(spec).expect_err("the model should be rejected");
+    assert_eq!(e.kind(), ErrorKind::Model, "{e}");
+    e
+}
+
+#[test]
+fn every_bad_model_is_a_model_error_naming_the_item() {
+    let e = model_error(|s| s.links.clear());
+    assert_eq!(e, Error::NoLinks);
+
+    let e = model_error(|s| s.links[1].mass = f64::NAN);
+    assert!(matches!(&e, Error::NonFinite { argument, .. } if argument == "links[1].mass"), "{e}");
+    let e = model_error(|s| s.links[0].com[1] = f64::INFINITY);
+    assert!(matches!(&e, Error::NonFinite { argument, .. } if argument == "links[0].com[1]"), "{e}");
+    let e = model_error(|s| s.gravity[0] = f64::NAN);
+    assert!(e.to_string().starts_with("gravity[0]"), "{e}");
+    let e = model_error(|s| s.muscles[0].insertion.point[0] = f64::NAN);
+    assert!(e.to_string().starts_with("muscles[0].insertion.point[0]"), "{e}");
+
+    for m in [0.0, -1.0] {
+        let e = model_error(|s| s.links[1].mass = m);
+        assert_eq!(e, Error::NonPositiveMass { argument: "links[1].mass".into(), found: m });
+    }
+    let e = model_error(|s| s.links[0].inertia = -0.1);
+    assert_eq!(e, Error::Negative { argument: "links[0].inertia".into(), found: -0.1 });
+    let e = model_error(|s| s.links[1].length = -0.4);
+    assert_eq!(e, Error::Negative { argument: "links[1].length".into(), found: -0.4 });
+    let e = model_error(|s| s.base.mass = -2.0);
+    assert_eq!(e, Error::Negative { argument: "base.mass".into(), found: -2.0 });
+
+    let e = model_error(|s| s.muscles[0].origin.link = "hip".into());
+    match &e {
+        Error::UnknownBody { argument, name, known } => {
+            assert_eq!(argument, "muscles[0].origin");
+            assert_eq!(name, "hip");
+            assert_eq!(known, &["pelvis", "thigh", "shank"]);
+        }
+        _ => panic!("{e}"),
+    }
+    let e = model_error(|s| s.contacts[0].link = 3.into());
+    assert_eq!(e, Error::BodyIndexOutOfRange { argument: "contacts[0].link".into(), max: 2, found: 3 });
+
+    let e = model_error(|s| s.muscles[0].origin.link = 2.into());
+    assert_eq!(e, Error::MuscleOnOneBody { index: 0, muscle: "rf".into(), body: "shank".into() });
+
+    let e = model_error(|s| s.links[1].name = "pelvis".into());
+    assert_eq!(e, Error::DuplicateName { kind: "bodies", name: "pelvis".into(), first: 0, second: 2 });
+    let e = model_error(|s| s.muscles.push(s.muscles[0].clone()));
+    assert_eq!(e, Error::DuplicateName { kind: "muscles", name: "rf".into(), first: 0, second: 1 });
+    let e = model_error(|s| s.contacts.push(Contact::new("ankle", 1, [0.0, 0.0])));
+    assert_eq!(e, Error::DuplicateName { kind: "contacts", name: "ankle".into(), first: 0, second: 1 });
+}
+
+#[test]
+fn the_model_round_trips_through_json_and_is_validated_when_read() {
+    let chain = Chain::new(two_links()).unwrap();
+    let json = serde_json::to_string(&chain).unwrap();
+    let back: Chain = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, chain);
+    // A file with a massless link is refused on reading, with the model error's message.
+    let bad = json.replace("\"mass\":7.0", "\"mass\":0.0");
+    assert_ne!(bad, json);
+    let e = serde_json::from_str::<Chain>(&bad).unwrap_err();
+    assert!(e.to_string().contains("links[0].mass: expected a mass > 0 kg, found 0"), "{e}");
+}
+
+fn shape_error(r: jointload::Result<impl std::fmt::Debug>, argument: &str) -> Error {
+    let e = r.expect_err("the input should be rejected");
+    assert_eq!(e.kind(), ErrorKind::Shape, "{e}");
+    match &e {
+        Error::Shape { argument: a, .. } => assert_eq!(a, argument),
+        _ => panic!("{e}"),
+    }
+    e
+}
+
+#[test]
+fn every_bad_shape_is_a_shape_error_naming_the_argument() {
+    let chain = Chain::new(two_links()).unwrap();
+    let (th, thd, thdd) = (vec![0.1; 6], vec![0.0; 6], vec![0.0; 6]);
+    let o = Options::default();
+    let e = shape_error(inverse_dynamics(&chain, &Inputs::new(&th[..5], &thd[..5], &thdd[..5]), &o), "theta");
+    assert_eq!(e.to_string(), "theta: expected a multiple of 2 values (samples x 2 links), found 5 values");
+    let e = shape_error(inverse_dynamics(&chain, &Inputs::new(&th, &thd[..4], &thdd), &o), "theta_dot");
+    assert_eq!(e.to_string(), "theta_dot: expected 6 values (3 samples x 2 links), found 4 values");
+    shape_error(inverse_dynamics(&chain, &Inputs::new(&th, &thd, &thdd[..2]), &o), "theta_ddot");
+    let base = Inputs::new(&th, &thd, &thdd);
+    let two = [1.0, 2.0];
+    shape_error(inverse_dynamics(&chain, &base.muscle_forces(&two), &o), "muscle_forces");
+    shape_error(inverse_dynamics(&chain, &base.contact_forces(&two), &o), "contact_forces");
+    shape_error(inverse_dynamics(&chain, &base.contact_points(&two, Default::default()), &o), "contact_points");
+    shape_error(inverse_dynamics(&chain, &base.contact_moments(&two), &o), "contact_moments");
+    shape_error(inverse_dynamics(&chain, &base.base_acceleration(&two), &o), "base_acceleration");
+
+    let mut small = vec![0.0; 5];
+    let out = OutputsMut { joint_torque: Some(&mut small), ..Default::default() };
+    let e = shape_error(inverse_dynamics_into(&chain, &base, &o, out), "joint_torque");
+    assert_eq!(e.to_string(), "joint_torque: expected 6 values (samples x links), found 5 values");
+}
+
+#[test]
+fn bad_values_are_input_errors_naming_the_sample() {
+    let chain = Chain::new(two_links()).unwrap();
+    let (th, thd, thdd) = (vec![0.1, 0.2, 0.3, 0.4, 0.5, 0.6], vec![0.0; 6], vec![0.0; 6]);
+    let o = Options::default();
+    let t = [10.0, 0.0, -1.0];
+    let e = inverse_dynamics(&chain, &Inputs::new(&th, &thd, &thdd).muscle_forces(&t), &o).unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::Input);
+    assert_eq!(e, Error::NegativeTension { sample: 2, muscle: 0, name: "rf".into(), found: -1.0 });
+    assert!(e.to_string().starts_with("muscle_forces: expected tensions >= 0 N, found -1 at sample 2"), "{e}");
+
+    // A muscle between the base origin and a shank point that lands on it: with the thigh
+    // pointing from J_1 and the shank folded back onto it, the shank point (0.45, 0) of the
+    // shank frame sits at the origin when θ_2 = θ_1 + π.
+    let mut spec = two_links();
+    spec.muscles = vec![Muscle::new("folded", (0, [0.0, 0.0]), ("shank", [0.45, 0.0]))];
+    let chain = Chain::new(spec).unwrap();
+    let th = [0.3, 0.3 + 0.5, 0.3, 0.3 + std::f64::consts::PI];
+    let z = [0.0; 4];
+    let t = [5.0, 5.0];
+    for p in [Parallelism::Sequential, Parallelism::Threads(2)] {
+        let e = inverse_dynamics(&chain, &Inputs::new(&th, &z, &z).muscle_forces(&t), &Options { parallelism: p, ..o })
+            .unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::Input);
+        assert!(matches!(e, Error::CoincidentAttachments { sample: 1, muscle: 0, .. }), "{e}");
+    }
+    // With no tension the line of action is irrelevant and nothing is reported.
+    assert!(inverse_dynamics(&chain, &Inputs::new(&th, &z, &z).muscle_forces(&[5.0, 0.0]), &o).is_ok());
+
+    let e = inverse_dynamics(&chain, &Inputs::new(&th, &z, &z), &Options { parallelism: Parallelism::Threads(0), ..o })
+        .unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::Input);
+    assert!(e.to_string().starts_with("threads: expected a thread count >= 1, found 0"), "{e}");
+}
+
+#[test]
+fn an_empty_batch_is_fine() {
+    let chain = Chain::new(two_links()).unwrap();
+    let out = inverse_dynamics(&chain, &Inputs::new(&[], &[], &[]), &Options::default()).unwrap();
+    assert_eq!(out.n_samples, 0);
+    assert!(out.joint_force.is_empty() && out.force_residual.is_empty());
+}
