@@ -273,16 +273,14 @@ proptest! {
             }
             let without = run(&alone, Formulation::Distal);
             let mu = &ch.muscles()[mi];
-            let tol = 1e-9 * magnitude(&case);
             for s in 0..case.n_samples {
                 for k in 1..=n {
                     let t = s * n + k - 1;
                     prop_assert_eq!(base.joint_torque[t], without.joint_torque[t]);
                     if !mu.spans(k) {
-                        for c in 0..2 {
-                            prop_assert!((base.joint_force[2 * t + c] - without.joint_force[2 * t + c]).abs() <= tol);
-                        }
-                        prop_assert!((base.muscle_torque[t] - without.muscle_torque[t]).abs() <= tol);
+                        // Unchanged to the last bit: the muscle never touches the joint.
+                        prop_assert_eq!(&base.joint_force[2 * t..2 * t + 2], &without.joint_force[2 * t..2 * t + 2]);
+                        prop_assert_eq!(base.muscle_torque[t], without.muscle_torque[t]);
                     }
                 }
             }

@@ -340,7 +340,22 @@ impl OutputsMut<'_> {
     }
 }
 
-fn pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> {
+/// The number of threads a parallelism setting runs on.
+pub(crate) fn thread_count(p: Parallelism) -> Result<usize> {
+    match p {
+        Parallelism::Sequential => Ok(1),
+        Parallelism::AllCores => Ok(rayon::current_num_threads()),
+        Parallelism::Threads(0) => Err(Error::InvalidOption {
+            argument: "threads".into(),
+            expected: "a thread count >= 1".into(),
+            found: "0".into(),
+        }),
+        Parallelism::Threads(t) => Ok(t),
+    }
+}
+
+/// A shared pool of exactly `threads` threads.
+pub(crate) fn pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> {
     use std::collections::HashMap;
     use std::sync::{Arc, Mutex, OnceLock};
     static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
@@ -369,18 +384,7 @@ pub fn inverse_dynamics_into(chain: &Chain, inputs: &Inputs<'_>, options: &Optio
     let n = chain.n_links();
     out.check(big_n, n)?;
     let kernel = Kernel::new(chain, inputs, options.formulation);
-    let threads = match options.parallelism {
-        Parallelism::Sequential => 1,
-        Parallelism::AllCores => rayon::current_num_threads(),
-        Parallelism::Threads(0) => {
-            return Err(Error::InvalidOption {
-                argument: "threads".into(),
-                expected: "a thread count >= 1".into(),
-                found: "0".into(),
-            })
-        }
-        Parallelism::Threads(t) => t,
-    };
+    let threads = thread_count(options.parallelism)?;
     if threads <= 1 || big_n <= CHUNK {
         let mut scratch = Scratch::new(chain);
         return kernel.run(&mut scratch, 0, big_n, out);
@@ -409,7 +413,7 @@ pub fn inverse_dynamics_into(chain: &Chain, inputs: &Inputs<'_>, options: &Optio
 }
 
 /// Of two chunk results, the error of the earlier sample.
-fn first_error(a: Result<()>, b: Result<()>) -> Result<()> {
+pub(crate) fn first_error(a: Result<()>, b: Result<()>) -> Result<()> {
     match (a, b) {
         (Ok(()), r) | (r, Ok(())) => r,
         (Err(x), Err(y)) => {

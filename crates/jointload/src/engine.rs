@@ -1,5 +1,5 @@
 //! The fast per-sample kernel: the paper's closed forms reordered with prefix and suffix
-//! sums, O(n + M + C) per sample.
+//! sums, O(n + C + Σ muscle spans) per sample.
 //!
 //! With the per-body load
 //!
@@ -23,12 +23,15 @@
 //! $$M_k = I_{C_k}\ddot\theta_k + \big(\vec{J_kC_k} \times m_k(\vec a_{C_k} - \vec g)\big)\cdot\hat k
 //! - \sum_{c\in k} \big[(\vec{J_kP_c} \times \vec R_c)\cdot\hat k + C_c\big]$$
 //!
-//! with $C_c$ the contacts' free moments. Eqs. (12) and (22) are difference arrays over each
-//! muscle's spanned joints: with $\vec F$ the force on a muscle's distal body at its
-//! attachment $P$, summed over the muscles spanning joint k,
+//! with $C_c$ the contacts' free moments. For Eqs. (12) and (22), each muscle adds, at every
+//! joint k it spans, the force $\vec F$ on its distal body and that force's moment about $J_k$
+//! (P its distal attachment):
 //!
-//! $$\vec F^M_{k-1,k} = \sum \vec F, \qquad
-//! \tau^M_k = \sum (P \times \vec F)\cdot\hat k - \Big(J_k \times \sum\vec F\Big)\cdot\hat k.$$
+//! $$\vec F^M_{k-1,k} = \sum_{\text{spanning}} \vec F, \qquad
+//! \tau^M_k = \sum_{\text{spanning}} \big((P - J_k) \times \vec F\big)\cdot\hat k,$$
+//!
+//! so a joint a muscle does not span is never touched by it (its loads are unchanged to the
+//! last bit). The cost is O(n + C + Σ spans) per sample.
 //!
 //! A base acceleration $\vec a_{J_1}$ replaces $\vec g$ by $\vec g - \vec a_{J_1}$ everywhere.
 
@@ -68,7 +71,7 @@ pub struct Scratch {
     d: Vec<V2>,
     m_own: Vec<f64>,
     prefix: Vec<V2>,
-    // Difference arrays over joints 1..=n+1 for Eqs. (12), (22).
+    // Per joint: F^M_{k-1,k} (Eq. 12) and τ^M_k (Eq. 22).
     df: Vec<V2>,
     dpf: Vec<f64>,
 }
@@ -197,8 +200,9 @@ impl<'c, 'i> Kernel<'c, 'i> {
             }
         }
 
-        // Muscles, Eqs. (12) and (22), as difference arrays over joints.
-        for k in 1..=n + 1 {
+        // Muscles, Eqs. (12) and (22): each muscle adds its distal-end force and that force's
+        // moment about J_k to the joints it spans, and touches no other joint.
+        for k in 1..=n {
             sc.df[k] = V2::zeros();
             sc.dpf[k] = 0.0;
         }
@@ -227,21 +231,11 @@ impl<'c, 'i> Kernel<'c, 'i> {
                     continue;
                 }
                 let f = dvec * (tension / len);
-                let pf = cross(pd, f);
-                sc.df[mu.proximal + 1] += f;
-                sc.df[mu.distal + 1] -= f;
-                sc.dpf[mu.proximal + 1] += pf;
-                sc.dpf[mu.distal + 1] -= pf;
+                for k in mu.spanned_joints() {
+                    sc.df[k] += f;
+                    sc.dpf[k] += cross(pd - sc.j[k], f);
+                }
             }
-        }
-        // Turn the differences into per-joint sums, in place: df[k] = F^M_{k-1,k}, dpf[k] = τ^M_k.
-        let mut fsum = V2::zeros();
-        let mut pfsum = 0.0;
-        for k in 1..=n {
-            fsum += sc.df[k];
-            pfsum += sc.dpf[k];
-            sc.df[k] = fsum;
-            sc.dpf[k] = pfsum - cross(sc.j[k], fsum);
         }
         err
     }

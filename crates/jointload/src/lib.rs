@@ -110,13 +110,22 @@
 #![warn(missing_docs)]
 
 pub mod batch;
+pub mod contributions;
 pub mod engine;
 pub mod error;
 pub mod model;
 pub mod paper;
 
+/// The README's Rust example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeDoctests;
+
 pub use batch::{
     inverse_dynamics, inverse_dynamics_into, Formulation, Inputs, Options, Outputs, OutputsMut, Parallelism, PointFrame,
+};
+pub use contributions::{
+    contributions, contributions_into, source_labels, sources, Contributions, ContributionsMut, Source,
 };
 pub use error::{Error, ErrorKind, Result};
 pub use model::{polar, Attachment, Base, BodyRef, Chain, ChainSpec, Contact, Link, Muscle, DEFAULT_GRAVITY};
