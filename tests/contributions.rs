@@ -235,3 +235,46 @@ fn source_labels_follow_the_documented_order() {
     let e = contributions(&case.chain, &case.inputs(), &Options::default(), Some(&[3])).unwrap_err();
     assert_eq!(e.to_string(), "joints: expected joint numbers in 1..=2, found 3");
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+
+    /// Resolved in a link frame, the sources' (compression, shear) still add up to the
+    /// resolved total; the resolution keeps the force's length, and on a link lying along +X
+    /// (distal side) compression is the force on it along X.
+    #[test]
+    fn link_frame_contributions_sum_to_link_frame_totals(case in arb_case(8, 2), alpha in -0.5f64..0.5) {
+        use jointload::frames::{resolve_joint_forces, Side};
+        let ch = &case.chain;
+        let n = ch.n_links();
+        let (tot, con) = both(&case, Formulation::Distal);
+        let s_count = con.sources.len();
+        let joints: Vec<usize> = (1..=n).collect();
+        let angles = vec![alpha; n];
+        for side in [Side::Distal, Side::Proximal] {
+            let mut t = vec![0.0; tot.joint_force.len()];
+            resolve_joint_forces(ch, &case.theta, &joints, 1, &tot.joint_force, side, Some(&angles), &mut t).unwrap();
+            let mut c = vec![0.0; con.joint_force.len()];
+            resolve_joint_forces(ch, &case.theta, &joints, s_count, &con.joint_force, side, Some(&angles), &mut c).unwrap();
+            for row in 0..case.n_samples * n {
+                for d in 0..2 {
+                    let parts = (0..s_count).map(|j| c[2 * (row * s_count + j) + d]);
+                    let mag: f64 = parts.clone().map(f64::abs).sum::<f64>() + t[2 * row + d].abs();
+                    let sum: f64 = parts.sum();
+                    prop_assert!((sum - t[2 * row + d]).abs() <= 1e-12 * mag.max(1e-300));
+                }
+                let (fx, fy) = (tot.joint_force[2 * row], tot.joint_force[2 * row + 1]);
+                prop_assert!((t[2 * row].hypot(t[2 * row + 1]) - fx.hypot(fy)).abs() <= 1e-12 * fx.hypot(fy).max(1.0));
+            }
+        }
+        // A frame along +X: link angle + frame angle = 0.
+        let theta0: Vec<f64> = (0..case.n_samples * n).map(|_| -alpha).collect();
+        let mut t = vec![0.0; tot.joint_force.len()];
+        resolve_joint_forces(ch, &theta0, &joints, 1, &tot.joint_force, Side::Distal, Some(&angles), &mut t).unwrap();
+        for row in 0..case.n_samples * n {
+            // On the distal link the force is −Φ; its x component pushes along the link.
+            prop_assert!((t[2 * row] + tot.joint_force[2 * row]).abs() <= 1e-12 * tot.joint_force[2 * row].abs().max(1.0));
+            prop_assert!((t[2 * row + 1] + tot.joint_force[2 * row + 1]).abs() <= 1e-12 * tot.joint_force[2 * row + 1].abs().max(1.0));
+        }
+    }
+}

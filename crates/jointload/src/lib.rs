@@ -113,6 +113,7 @@ pub mod batch;
 pub mod contributions;
 pub mod engine;
 pub mod error;
+pub mod frames;
 pub mod model;
 pub mod paper;
 
