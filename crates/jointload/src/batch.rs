@@ -15,6 +15,7 @@ use rayon::prelude::*;
 use crate::engine::{Kernel, Scratch};
 use crate::error::{Error, Result};
 use crate::model::Chain;
+use crate::simd::{BlockKernel, BlockScratch};
 
 /// Which of the paper's two data sets the joint loads are computed from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
@@ -265,7 +266,7 @@ impl Outputs {
     }
 }
 
-/// Samples per work item when running on several threads.
+/// Samples per work item when running on several threads (a multiple of the SIMD block).
 const CHUNK: usize = 512;
 
 impl OutputsMut<'_> {
@@ -379,17 +380,47 @@ pub(crate) fn pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> 
 /// Shapes and tensions are checked before anything is written. A muscle whose attachment
 /// points coincide in some sample is reported (the first such sample) after the batch ran;
 /// the buffers then hold partial results.
+///
+/// This runs the vectorised kernel of [`crate::simd`].
 pub fn inverse_dynamics_into(chain: &Chain, inputs: &Inputs<'_>, options: &Options, out: OutputsMut<'_>) -> Result<()> {
+    let kernel = BlockKernel::new(chain, inputs, options.formulation);
+    run_chunks(chain, inputs, options, out, || BlockScratch::new(chain), |sc, a, b, o| kernel.run(sc, a, b, o))
+}
+
+/// [`inverse_dynamics_into`] with the scalar kernel of [`crate::engine`], one sample at a
+/// time with the C library's sine and cosine: the reference the vectorised kernel is tested
+/// against (they agree to a few units in the last place).
+pub fn inverse_dynamics_scalar_into(
+    chain: &Chain,
+    inputs: &Inputs<'_>,
+    options: &Options,
+    out: OutputsMut<'_>,
+) -> Result<()> {
+    let kernel = Kernel::new(chain, inputs, options.formulation);
+    run_chunks(chain, inputs, options, out, || Scratch::new(chain), |sc, a, b, o| kernel.run(sc, a, b, o))
+}
+
+/// Check the batch, cut the outputs into chunks of samples and run `kernel` on each, on the
+/// threads `options` asks for, with one scratch per worker.
+fn run_chunks<S, K>(
+    chain: &Chain,
+    inputs: &Inputs<'_>,
+    options: &Options,
+    out: OutputsMut<'_>,
+    scratch: impl Fn() -> S + Sync,
+    kernel: K,
+) -> Result<()>
+where
+    K: Fn(&mut S, usize, usize, OutputsMut<'_>) -> Result<()> + Sync,
+{
     let big_n = inputs.validate(chain)?;
     let n = chain.n_links();
     out.check(big_n, n)?;
-    let kernel = Kernel::new(chain, inputs, options.formulation);
     let threads = thread_count(options.parallelism)?;
     if threads <= 1 || big_n <= CHUNK {
-        let mut scratch = Scratch::new(chain);
-        return kernel.run(&mut scratch, 0, big_n, out);
+        let mut sc = scratch();
+        return kernel(&mut sc, 0, big_n, out);
     }
-    // Cut the outputs into chunks of samples, then run the chunks in parallel.
     let mut chunks = Vec::with_capacity(big_n.div_ceil(CHUNK));
     let mut rest = out;
     let mut start = 0;
@@ -403,7 +434,7 @@ pub fn inverse_dynamics_into(chain: &Chain, inputs: &Inputs<'_>, options: &Optio
     let work = || {
         chunks
             .into_par_iter()
-            .map_init(|| Scratch::new(chain), |scratch, (start, len, o)| kernel.run(scratch, start, start + len, o))
+            .map_init(&scratch, |sc, (start, len, o)| kernel(sc, start, start + len, o))
             .reduce(|| Ok(()), first_error)
     };
     match options.parallelism {

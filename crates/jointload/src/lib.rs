@@ -56,11 +56,14 @@
 //!
 //! ## Two implementations
 //!
-//! The engine ([`engine`], driven by [`inverse_dynamics`]) evaluates the closed forms
-//! reordered with prefix and suffix sums in O(n + muscles + contacts) per sample. The
-//! [`paper`] module holds literal, per-sample transcriptions of the numbered equations with
-//! the paper's index ranges; it is slow (Θ(n³)) and serves as the reference the tests hold
-//! the engine to.
+//! The engine evaluates the closed forms reordered with prefix and suffix sums in
+//! O(n + contacts + muscle spans) per sample: [`simd`] runs it for blocks of samples at once
+//! (one SIMD lane per sample; this is what [`inverse_dynamics`] uses), [`engine`] one sample
+//! at a time (the scalar reference, [`inverse_dynamics_scalar_into`]). The [`paper`] module
+//! holds literal, per-sample transcriptions of the numbered equations with the paper's index
+//! ranges; it is slow (Θ(n³)) and serves as the reference the tests hold the engine to.
+//! [`contributions`] splits the loads by source; [`frames`] resolves joint forces into
+//! compression and shear.
 //!
 //! ## Example
 //!
@@ -116,6 +119,7 @@ pub mod error;
 pub mod frames;
 pub mod model;
 pub mod paper;
+pub mod simd;
 
 /// The README's Rust example, compiled and run as a doctest.
 #[cfg(doctest)]
@@ -123,7 +127,8 @@ pub mod paper;
 struct ReadmeDoctests;
 
 pub use batch::{
-    inverse_dynamics, inverse_dynamics_into, Formulation, Inputs, Options, Outputs, OutputsMut, Parallelism, PointFrame,
+    inverse_dynamics, inverse_dynamics_into, inverse_dynamics_scalar_into, Formulation, Inputs, Options, Outputs,
+    OutputsMut, Parallelism, PointFrame,
 };
 pub use contributions::{
     contributions, contributions_into, source_labels, sources, Contributions, ContributionsMut, Source,

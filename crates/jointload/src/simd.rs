@@ -1,0 +1,537 @@
+//! The vectorised engine: the same sums as [`crate::engine`], evaluated for [`LANES`]
+//! samples at once (one SIMD lane per sample).
+//!
+//! Row-major inputs are read in blocks of [`LANES`] samples and transposed into per-link lane
+//! vectors held in a small scratch that stays in L1 cache, so the cost per link does not grow
+//! with n; outputs are written back row-major. A last, partial block is padded by repeating
+//! its last sample, and only its real samples are written, so every sample is computed by
+//! the same code whatever its position in the batch.
+//!
+//! Sines and cosines come from [`sin_cos`], a branch-free polynomial evaluation that
+//! vectorises (within about one unit in the last place of the C library's for
+//! |θ| < 8·10⁵ rad; beyond that, lanes fall back to the library). The kernel is compiled for
+//! the baseline target and, on x86-64, also with AVX2 and with AVX-512 enabled; the widest the
+//! CPU supports is chosen at run time. No floating-point contraction happens in any variant,
+//! so all three give bit-identical results.
+
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+
+use crate::batch::{Formulation, Inputs, OutputsMut, PointFrame};
+use crate::engine::COINCIDENT_TOLERANCE;
+use crate::error::{Error, Result};
+use crate::model::Chain;
+
+/// Samples per block.
+pub const LANES: usize = 8;
+
+/// One value per lane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub struct F(pub [f64; LANES]);
+
+macro_rules! lanewise {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for F {
+            type Output = F;
+            #[inline(always)]
+            fn $f(self, o: F) -> F {
+                F(std::array::from_fn(|i| self.0[i] $op o.0[i]))
+            }
+        }
+        impl $tr<f64> for F {
+            type Output = F;
+            #[inline(always)]
+            fn $f(self, o: f64) -> F {
+                F(std::array::from_fn(|i| self.0[i] $op o))
+            }
+        }
+    };
+}
+lanewise!(Add, add, +);
+lanewise!(Sub, sub, -);
+lanewise!(Mul, mul, *);
+lanewise!(Div, div, /);
+
+impl Neg for F {
+    type Output = F;
+    #[inline(always)]
+    fn neg(self) -> F {
+        F(std::array::from_fn(|i| -self.0[i]))
+    }
+}
+impl AddAssign for F {
+    #[inline(always)]
+    fn add_assign(&mut self, o: F) {
+        *self = *self + o;
+    }
+}
+impl SubAssign for F {
+    #[inline(always)]
+    fn sub_assign(&mut self, o: F) {
+        *self = *self - o;
+    }
+}
+
+impl F {
+    /// Every lane `v`.
+    #[inline(always)]
+    pub fn splat(v: f64) -> F {
+        F([v; LANES])
+    }
+    /// Zero in every lane.
+    #[inline(always)]
+    pub fn zero() -> F {
+        F([0.0; LANES])
+    }
+    #[inline(always)]
+    fn sqrt(self) -> F {
+        F(std::array::from_fn(|i| self.0[i].sqrt()))
+    }
+}
+
+/// Sine and cosine of every lane.
+///
+/// Range reduction by multiples of π/2 in three parts (each exact in its product for
+/// |x| < 2²⁰·π/2), then the classic minimax polynomials on [−π/4, π/4] (the coefficients of
+/// the fdlibm kernels `__kernel_sin` and `__kernel_cos`, Sun Microsystems 1993), then the
+/// quadrant's swap and signs, all branch-free. NaN and ±∞ give NaN. Lanes with |x| ≥ 8·10⁵
+/// are recomputed with the C library.
+// The constants are written with every digit of their published form.
+#[allow(clippy::excessive_precision)]
+#[inline(always)]
+pub fn sin_cos(x: F) -> (F, F) {
+    // π/2 = PIO2_1 + PIO2_2 + PIO2_3 + …, each with 33 significant bits (fdlibm's split).
+    const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
+    const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
+    const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21;
+    const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
+    const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
+    const S1: f64 = -1.666_666_666_666_663_243_48e-1;
+    const S2: f64 = 8.333_333_333_322_489_461_24e-3;
+    const S3: f64 = -1.984_126_982_985_794_931_34e-4;
+    const S4: f64 = 2.755_731_370_707_006_767_89e-6;
+    const S5: f64 = -2.505_076_025_340_686_341_95e-8;
+    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+    const C1: f64 = 4.166_666_666_666_660_190_37e-2;
+    const C2: f64 = -1.388_888_888_887_410_957_49e-3;
+    const C3: f64 = 2.480_158_728_947_672_941_78e-5;
+    const C4: f64 = -2.755_731_435_139_066_330_35e-7;
+    const C5: f64 = 2.087_572_321_298_174_827_90e-9;
+    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+    const LARGE: f64 = 8.0e5;
+
+    let mut s = [0.0; LANES];
+    let mut c = [0.0; LANES];
+    let mut large = false;
+    for i in 0..LANES {
+        let xi = x.0[i];
+        let shifted = xi * TWO_OVER_PI + ROUND;
+        let q = shifted.to_bits();
+        let fnum = shifted - ROUND;
+        let y = ((xi - fnum * PIO2_1) - fnum * PIO2_2) - fnum * PIO2_3;
+        let z = y * y;
+        let r = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+        let sy = y + (z * y) * (S1 + z * r);
+        let rc = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+        let hz = 0.5 * z;
+        let w = 1.0 - hz;
+        let cy = w + (((1.0 - w) - hz) + z * rc);
+        // Quadrant q mod 4: (sin, cos) = (s, c), (c, −s), (−s, −c), (−c, s).
+        let swap = q & 1 == 1;
+        let (a, b) = if swap { (cy, sy) } else { (sy, cy) };
+        let sin_neg = q & 2 == 2;
+        let cos_neg = (q.wrapping_add(1)) & 2 == 2;
+        s[i] = if sin_neg { -a } else { a };
+        c[i] = if cos_neg { -b } else { b };
+        large |= xi.abs() >= LARGE;
+    }
+    if large {
+        for i in 0..LANES {
+            if x.0[i].abs() >= LARGE {
+                (s[i], c[i]) = x.0[i].sin_cos();
+            }
+        }
+    }
+    (F(s), F(c))
+}
+
+/// A 2-vector of lanes.
+#[derive(Clone, Copy, Debug)]
+struct V {
+    x: F,
+    y: F,
+}
+
+impl V {
+    #[inline(always)]
+    fn zero() -> V {
+        V { x: F::zero(), y: F::zero() }
+    }
+    #[inline(always)]
+    fn splat(p: [f64; 2]) -> V {
+        V { x: F::splat(p[0]), y: F::splat(p[1]) }
+    }
+    #[inline(always)]
+    fn add(self, o: V) -> V {
+        V { x: self.x + o.x, y: self.y + o.y }
+    }
+    #[inline(always)]
+    fn sub(self, o: V) -> V {
+        V { x: self.x - o.x, y: self.y - o.y }
+    }
+    #[inline(always)]
+    fn scale(self, s: F) -> V {
+        V { x: self.x * s, y: self.y * s }
+    }
+    #[inline(always)]
+    fn scale1(self, s: f64) -> V {
+        V { x: self.x * s, y: self.y * s }
+    }
+    /// `k̂ × self`.
+    #[inline(always)]
+    fn perp(self) -> V {
+        V { x: -self.y, y: self.x }
+    }
+    /// `(self × o) · k̂`.
+    #[inline(always)]
+    fn cross(self, o: V) -> F {
+        self.x * o.y - self.y * o.x
+    }
+}
+
+/// Per-worker scratch: lane vectors per body and joint.
+pub struct BlockScratch {
+    u: Vec<V>,
+    j: Vec<V>,
+    ac: Vec<V>,
+    d: Vec<V>,
+    m_own: Vec<F>,
+    prefix: Vec<V>,
+    fm: Vec<V>,
+    tm: Vec<F>,
+}
+
+impl BlockScratch {
+    /// Scratch sized for a chain.
+    pub fn new(chain: &Chain) -> Self {
+        let b = chain.n_links() + 2;
+        BlockScratch {
+            u: vec![V::zero(); b],
+            j: vec![V::zero(); b],
+            ac: vec![V::zero(); b],
+            d: vec![V::zero(); b],
+            m_own: vec![F::zero(); b],
+            prefix: vec![V::zero(); b],
+            fm: vec![V::zero(); b],
+            tm: vec![F::zero(); b],
+        }
+    }
+}
+
+/// Which instruction set the kernel runs with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Isa {
+    /// The compilation target's baseline.
+    Baseline,
+    /// x86-64 with AVX2.
+    Avx2,
+    /// x86-64 with AVX-512F.
+    Avx512,
+}
+
+impl Isa {
+    /// The widest instruction set this CPU supports.
+    pub fn detect() -> Isa {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                return Isa::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
+        }
+        Isa::Baseline
+    }
+}
+
+/// The vectorised kernel over a batch's inputs.
+pub struct BlockKernel<'c, 'i> {
+    chain: &'c Chain,
+    inputs: Inputs<'i>,
+    formulation: Formulation,
+    isa: Isa,
+}
+
+impl<'c, 'i> BlockKernel<'c, 'i> {
+    /// A kernel over validated inputs, with the widest instruction set available.
+    pub fn new(chain: &'c Chain, inputs: &Inputs<'i>, formulation: Formulation) -> Self {
+        Self::with_isa(chain, inputs, formulation, Isa::detect())
+    }
+
+    /// A kernel with a given instruction set (it must be supported by this CPU: an
+    /// unsupported one falls back to the baseline).
+    pub fn with_isa(chain: &'c Chain, inputs: &Inputs<'i>, formulation: Formulation, isa: Isa) -> Self {
+        let supported = match isa {
+            Isa::Baseline => true,
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        };
+        BlockKernel { chain, inputs: *inputs, formulation, isa: if supported { isa } else { Isa::Baseline } }
+    }
+
+    /// Evaluate samples `start..end`; `out` holds exactly those samples.
+    pub fn run(&self, sc: &mut BlockScratch, start: usize, end: usize, out: OutputsMut<'_>) -> Result<()> {
+        match self.isa {
+            // SAFETY: `with_isa` only keeps an instruction set the CPU was detected to support.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { self.run_avx512(sc, start, end, out) },
+            // SAFETY: as above.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { self.run_avx2(sc, start, end, out) },
+            _ => self.run_generic(sc, start, end, out),
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn run_avx512(&self, sc: &mut BlockScratch, start: usize, end: usize, out: OutputsMut<'_>) -> Result<()> {
+        self.run_generic(sc, start, end, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn run_avx2(&self, sc: &mut BlockScratch, start: usize, end: usize, out: OutputsMut<'_>) -> Result<()> {
+        self.run_generic(sc, start, end, out)
+    }
+
+    #[inline(always)]
+    fn run_generic(&self, sc: &mut BlockScratch, start: usize, end: usize, mut out: OutputsMut<'_>) -> Result<()> {
+        let mut first: Option<Error> = None;
+        let mut s0 = start;
+        while s0 < end {
+            let valid = LANES.min(end - s0);
+            let r = self.block(sc, s0, valid);
+            if let (Err(e), None) = (r, &first) {
+                first = Some(e);
+            }
+            self.write(sc, s0 - start, valid, &mut out);
+            s0 += LANES;
+        }
+        first.map_or(Ok(()), Err)
+    }
+
+    /// Gather `per` values of sample `s0 + l` starting at `offset` within its row, for each
+    /// lane (partial blocks repeat their last sample).
+    #[inline(always)]
+    fn gather(v: &[f64], s0: usize, valid: usize, per: usize, offset: usize) -> F {
+        F(std::array::from_fn(|l| v[(s0 + l.min(valid - 1)) * per + offset]))
+    }
+
+    #[inline(always)]
+    fn world(sc: &BlockScratch, b: usize, p: V) -> V {
+        if b == 0 {
+            p
+        } else {
+            let u = sc.u[b];
+            sc.j[b].add(u.scale(p.x)).add(u.perp().scale(p.y))
+        }
+    }
+
+    #[inline(always)]
+    fn block(&self, sc: &mut BlockScratch, s0: usize, valid: usize) -> Result<()> {
+        let ch = self.chain;
+        let inp = &self.inputs;
+        let n = ch.n_links();
+        let (l, m, com, ic) = (ch.lengths(), ch.masses(), ch.coms(), ch.inertias());
+        let mut g = V::splat(ch.gravity());
+        if let Some(a) = inp.base_acceleration {
+            g = g.sub(V { x: Self::gather(a, s0, valid, 2, 0), y: Self::gather(a, s0, valid, 2, 1) });
+        }
+        sc.d[0] = g.scale1(-m[0]);
+        sc.m_own[0] = F::zero();
+        let mut j = V::zero();
+        let mut aj = V::zero();
+        for i in 1..=n {
+            let th = Self::gather(inp.theta, s0, valid, n, i - 1);
+            let w1 = Self::gather(inp.theta_ddot, s0, valid, n, i - 1);
+            let thd = Self::gather(inp.theta_dot, s0, valid, n, i - 1);
+            let w2 = thd * thd;
+            let (sn, cs) = sin_cos(th);
+            let u = V { x: cs, y: sn };
+            let w = u.perp();
+            let r = u.scale1(com[i][0]).add(w.scale1(com[i][1]));
+            let ac = aj.add(r.perp().scale(w1)).sub(r.scale(w2));
+            sc.u[i] = u;
+            sc.j[i] = j;
+            sc.ac[i] = ac;
+            let f = ac.sub(g).scale1(m[i]);
+            sc.d[i] = f;
+            sc.m_own[i] = w1 * ic[i] + r.cross(f);
+            j = j.add(u.scale1(l[i]));
+            aj = aj.add(w.scale(w1 * l[i]).sub(u.scale(w2 * l[i])));
+        }
+        sc.j[n + 1] = j;
+
+        if inp.contact_forces.is_some() || inp.contact_moments.is_some() {
+            let nc = ch.n_contacts();
+            for c in 0..nc {
+                let b = ch.contact_bodies()[c];
+                let r = match inp.contact_forces {
+                    Some(f) => V {
+                        x: Self::gather(f, s0, valid, 2 * nc, 2 * c),
+                        y: Self::gather(f, s0, valid, 2 * nc, 2 * c + 1),
+                    },
+                    None => V::zero(),
+                };
+                let moment = match inp.contact_moments {
+                    Some(mm) => Self::gather(mm, s0, valid, nc, c),
+                    None => F::zero(),
+                };
+                let p = match inp.contact_points {
+                    Some(p) => {
+                        let q = V {
+                            x: Self::gather(p, s0, valid, 2 * nc, 2 * c),
+                            y: Self::gather(p, s0, valid, 2 * nc, 2 * c + 1),
+                        };
+                        match inp.contact_point_frame {
+                            PointFrame::Link => Self::world(sc, b, q),
+                            PointFrame::World => q,
+                        }
+                    }
+                    None => Self::world(sc, b, V::splat(ch.contact_points()[c])),
+                };
+                sc.d[b] = sc.d[b].sub(r);
+                if b > 0 {
+                    sc.m_own[b] = sc.m_own[b] - (p.sub(sc.j[b]).cross(r) + moment);
+                }
+            }
+        }
+
+        for k in 1..=n {
+            sc.fm[k] = V::zero();
+            sc.tm[k] = F::zero();
+        }
+        let mut err = Ok(());
+        if let Some(t) = inp.muscle_forces {
+            let nm = ch.n_muscles();
+            for (mi, mu) in ch.muscles().iter().enumerate() {
+                let tension = Self::gather(t, s0, valid, nm, mi);
+                if tension.0.iter().all(|&x| x == 0.0) {
+                    continue;
+                }
+                let pp = Self::world(sc, mu.proximal, V::splat(mu.proximal_point));
+                let pd = Self::world(sc, mu.distal, V::splat(mu.distal_point));
+                let dv = pp.sub(pd);
+                let len = (dv.x * dv.x + dv.y * dv.y).sqrt();
+                let mut scale = tension / len;
+                for lane in 0..LANES {
+                    // A lane with no tension adds nothing (as the scalar kernel skips it); one
+                    // whose attachment points coincide is reported and adds nothing.
+                    if tension.0[lane] == 0.0 {
+                        scale.0[lane] = 0.0;
+                    } else if len.0[lane] <= COINCIDENT_TOLERANCE {
+                        scale.0[lane] = 0.0;
+                        if err.is_ok() && lane < valid {
+                            err = Err(Error::CoincidentAttachments {
+                                sample: s0 + lane,
+                                muscle: mi,
+                                name: ch.muscle_names()[mi].to_owned(),
+                                distance: len.0[lane],
+                                tolerance: COINCIDENT_TOLERANCE,
+                            });
+                        }
+                    }
+                }
+                let f = dv.scale(scale);
+                for k in mu.spanned_joints() {
+                    sc.fm[k] = sc.fm[k].add(f);
+                    sc.tm[k] += pd.sub(sc.j[k]).cross(f);
+                }
+            }
+        }
+        err
+    }
+
+    #[inline(always)]
+    fn write(&self, sc: &mut BlockScratch, o0: usize, valid: usize, out: &mut OutputsMut<'_>) {
+        let n = self.chain.n_links();
+        let l = self.chain.lengths();
+        let mut p = V::zero();
+        for k in 0..=n {
+            p = p.add(sc.d[k]);
+            sc.prefix[k] = p;
+        }
+        let total = p;
+        match self.formulation {
+            Formulation::Distal => {
+                let mut tau = F::zero();
+                for k in (1..=n).rev() {
+                    let s_next = total.sub(sc.prefix[k]);
+                    tau += sc.m_own[k] + sc.u[k].cross(s_next) * l[k];
+                    let s_k = total.sub(sc.prefix[k - 1]);
+                    put(sc, out, n, o0, valid, k, tau, V { x: -s_k.x, y: -s_k.y });
+                }
+            }
+            Formulation::Proximal => {
+                let mut tau = sc.m_own[n];
+                put(sc, out, n, o0, valid, n, tau, sc.prefix[n - 1]);
+                for k in (1..n).rev() {
+                    tau += sc.m_own[k] - sc.u[k].cross(sc.prefix[k]) * l[k];
+                    put(sc, out, n, o0, valid, k, tau, sc.prefix[k - 1]);
+                }
+            }
+        }
+        if let Some(b) = out.force_residual.as_deref_mut() {
+            for lane in 0..valid {
+                b[2 * (o0 + lane)] = -total.x.0[lane];
+                b[2 * (o0 + lane) + 1] = -total.y.0[lane];
+            }
+        }
+        if let Some(b) = out.com_acceleration.as_deref_mut() {
+            for lane in 0..valid {
+                for i in 1..=n {
+                    let t = (o0 + lane) * n + i - 1;
+                    b[2 * t] = sc.ac[i].x.0[lane];
+                    b[2 * t + 1] = sc.ac[i].y.0[lane];
+                }
+            }
+        }
+    }
+}
+
+/// Store joint k's outputs for the block's lanes (see [`crate::engine`]'s `put`).
+#[allow(clippy::too_many_arguments)] // the block's coordinates and the two values to store
+#[inline(always)]
+fn put(sc: &BlockScratch, out: &mut OutputsMut<'_>, n: usize, o0: usize, valid: usize, k: usize, tau: F, phi0: V) {
+    let fm = sc.fm[k];
+    let tm = sc.tm[k];
+    for lane in 0..valid {
+        let t = (o0 + lane) * n + k - 1;
+        if let Some(b) = out.joint_torque.as_deref_mut() {
+            b[t] = tau.0[lane];
+        }
+        if let Some(b) = out.muscle_torque.as_deref_mut() {
+            b[t] = tm.0[lane];
+        }
+        if let Some(b) = out.residual_torque.as_deref_mut() {
+            b[t] = tau.0[lane] - tm.0[lane];
+        }
+        if let Some(b) = out.joint_force.as_deref_mut() {
+            b[2 * t] = phi0.x.0[lane] + fm.x.0[lane];
+            b[2 * t + 1] = phi0.y.0[lane] + fm.y.0[lane];
+        }
+        if let Some(b) = out.spanning_muscle_force.as_deref_mut() {
+            b[2 * t] = fm.x.0[lane];
+            b[2 * t + 1] = fm.y.0[lane];
+        }
+        if let Some(b) = out.intersegmental_force.as_deref_mut() {
+            b[2 * t] = phi0.x.0[lane];
+            b[2 * t + 1] = phi0.y.0[lane];
+        }
+    }
+}

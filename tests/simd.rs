@@ -1,0 +1,93 @@
+//! The vectorised kernel against the scalar reference kernel, and its sine and cosine
+//! against the C library's.
+
+use jointload::simd::{sin_cos, BlockKernel, BlockScratch, Isa, F, LANES};
+use jointload::{inverse_dynamics_scalar_into, Formulation, Options, Outputs, Parallelism};
+use jointload_suite::arb_case;
+use proptest::prelude::*;
+
+/// Distance in units in the last place of `reference` (at least the spacing at 2^-1074).
+fn ulps(x: f64, reference: f64) -> f64 {
+    if x == reference {
+        return 0.0;
+    }
+    let spacing = f64::from_bits(reference.abs().to_bits() + 1) - reference.abs();
+    (x - reference).abs() / spacing.max(f64::MIN_POSITIVE)
+}
+
+#[test]
+fn sin_cos_is_within_two_ulps_of_the_library() {
+    let mut worst: f64 = 0.0;
+    let mut xs: Vec<f64> = vec![0.0, -0.0, 1e-300, -1e-8, 0.5, 1.0, 3.0, 7e5, -7.9e5, 8e5, 1e9, -3e15];
+    xs.extend((0..40).map(|k| k as f64 * std::f64::consts::FRAC_PI_4));
+    xs.extend((0..20000).map(|i| (i as f64 - 10000.0) * 0.0123456789));
+    xs.extend((0..2000).map(|i| (i as f64 * 7.77).powi(2) - 1e5));
+    for chunk in xs.chunks(LANES) {
+        let mut lanes = [0.0; LANES];
+        lanes[..chunk.len()].copy_from_slice(chunk);
+        let (s, c) = sin_cos(F(lanes));
+        for (i, &x) in chunk.iter().enumerate() {
+            let (rs, rc) = x.sin_cos();
+            // Near a zero of sin or cos the library's own result is only good to about one
+            // unit at the scale of 1, so compare there on that scale.
+            let es = ulps(s.0[i], rs).min((s.0[i] - rs).abs() / f64::EPSILON * 2.0);
+            let ec = ulps(c.0[i], rc).min((c.0[i] - rc).abs() / f64::EPSILON * 2.0);
+            worst = worst.max(es).max(ec);
+            assert!(es <= 2.0 && ec <= 2.0, "x = {x}: sin {} vs {rs}, cos {} vs {rc}", s.0[i], c.0[i]);
+        }
+    }
+    let (s, c) = sin_cos(F([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, 0.0, 0.0, 0.0, 0.0]));
+    assert!(s.0[..3].iter().chain(&c.0[..3]).all(|v| v.is_nan()));
+    assert_eq!((s.0[3], c.0[3]), (0.0, 1.0));
+    eprintln!("worst sin/cos error: {worst:.3} ulp");
+}
+
+fn simd(case: &jointload_suite::Case, f: Formulation, isa: Isa) -> Outputs {
+    let mut out = Outputs::zeros(case.n_samples, case.chain.n_links());
+    let inputs = case.inputs();
+    inputs.validate(&case.chain).unwrap();
+    let k = BlockKernel::with_isa(&case.chain, &inputs, f, isa);
+    k.run(&mut BlockScratch::new(&case.chain), 0, case.n_samples, out.as_mut()).unwrap();
+    out
+}
+
+fn scalar(case: &jointload_suite::Case, f: Formulation) -> Outputs {
+    let mut out = Outputs::zeros(case.n_samples, case.chain.n_links());
+    let o = Options { formulation: f, parallelism: Parallelism::Sequential };
+    inverse_dynamics_scalar_into(&case.chain, &case.inputs(), &o, out.as_mut()).unwrap();
+    out
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// Every output of the vectorised kernel equals the scalar kernel's to a few ulps of the
+    /// magnitudes summed (the two differ only in their sine and cosine), for batch sizes that
+    /// are not multiples of the block; every instruction set gives the same bits.
+    #[test]
+    fn vectorised_kernel_matches_the_scalar_kernel(case in arb_case(12, 19)) {
+        for f in [Formulation::Distal, Formulation::Proximal] {
+            let reference = scalar(&case, f);
+            let base = simd(&case, f, Isa::Baseline);
+            for isa in [Isa::Avx2, Isa::Avx512] {
+                prop_assert_eq!(&simd(&case, f, isa), &base);
+            }
+            let scale = 1.0 + reference.joint_force.iter().chain(&reference.joint_torque).fold(0.0f64, |a, b| a.max(b.abs()));
+            let pairs = [
+                (&base.joint_torque, &reference.joint_torque),
+                (&base.joint_force, &reference.joint_force),
+                (&base.spanning_muscle_force, &reference.spanning_muscle_force),
+                (&base.intersegmental_force, &reference.intersegmental_force),
+                (&base.muscle_torque, &reference.muscle_torque),
+                (&base.residual_torque, &reference.residual_torque),
+                (&base.force_residual, &reference.force_residual),
+                (&base.com_acceleration, &reference.com_acceleration),
+            ];
+            for (a, b) in pairs {
+                for (x, y) in a.iter().zip(b.iter()) {
+                    prop_assert!((x - y).abs() <= 1e-14 * scale * case.chain.n_links() as f64, "{} vs {}", x, y);
+                }
+            }
+        }
+    }
+}
