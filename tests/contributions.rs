@@ -22,10 +22,15 @@ fn both(case: &Case, f: Formulation) -> (Outputs, Contributions) {
     )
 }
 
-/// `case` with only `source` switched on, evaluated by the totals engine. A weight is
-/// replaced by the same force applied as a contact at the centre of mass under zero gravity,
-/// so every source can be isolated.
+/// `case` with only `source` switched on, evaluated by the totals engine.
 fn alone(case: &Case, source: Source, f: Formulation) -> Outputs {
+    let x = only(case, source);
+    inverse_dynamics(&x.chain, &x.inputs(), &opts(f)).unwrap()
+}
+
+/// `case` with only `source` switched on. A weight is replaced by the same force applied as
+/// a contact at the centre of mass under zero gravity, so every source can be isolated.
+fn only(case: &Case, source: Source) -> Case {
     let ch = &case.chain;
     let (n, m, c) = (ch.n_links(), ch.n_muscles(), ch.n_contacts());
     let mut spec = ch.spec().clone();
@@ -89,7 +94,7 @@ fn alone(case: &Case, source: Source, f: Formulation) -> Outputs {
     x.contact_forces = forces;
     x.contact_moments = moments;
     x.contact_points = Some(points);
-    inverse_dynamics(&x.chain, &x.inputs(), &opts(f)).unwrap()
+    x
 }
 
 proptest! {
@@ -143,6 +148,41 @@ proptest! {
                     if let Source::Muscle(mi) = src {
                         let v = con.muscle_torque[k * case.chain.n_muscles() + mi];
                         prop_assert!((v - one.muscle_torque[k]).abs() <= scale);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Each contribution equals the literal equations of the paper (Eqs. 9 and 23 distal,
+    /// 10 and 24 proximal, 22 for the muscle torque) with only that source switched on.
+    #[test]
+    fn each_contribution_is_the_paper_equation_with_only_its_source(case in arb_case(5, 1)) {
+        use jointload::paper::{eq09, eq10, eq22, eq23, eq24, Sample, State};
+        let n = case.chain.n_links();
+        for f in [Formulation::Distal, Formulation::Proximal] {
+            let (_, con) = both(&case, f);
+            let s_count = con.sources.len();
+            for (j, &src) in con.sources.iter().enumerate() {
+                let x = only(&case, src);
+                let inputs = x.inputs();
+                let st = State::new(&x.chain, &Sample::from_batch(&x.chain, &inputs, 0).unwrap()).unwrap();
+                for k in 1..=n {
+                    let (tau, phi) = match f {
+                        Formulation::Distal => (eq23(&st, k), eq09(&st, k - 1)),
+                        Formulation::Proximal => (eq24(&st, k), eq10(&st, k - 1)),
+                    };
+                    let scale = 1e-10 * (1.0 + tau.abs() + phi.norm());
+                    let t = con.joint_torque[(k - 1) * s_count + j];
+                    prop_assert!((t - tau).abs() <= scale, "{:?} joint {}: {} vs {}", src, k, t, tau);
+                    for d in 0..2 {
+                        let v = con.joint_force[2 * ((k - 1) * s_count + j) + d];
+                        prop_assert!((v - phi[d]).abs() <= scale, "{:?} joint {}: {} vs {}", src, k, v, phi[d]);
+                    }
+                    if let Source::Muscle(mi) = src {
+                        let v = con.muscle_torque[(k - 1) * case.chain.n_muscles() + mi];
+                        let e = eq22(&st, k);
+                        prop_assert!((v - e).abs() <= 1e-10 * (1.0 + e.abs()), "muscle {} joint {}: {} vs {}", mi, k, v, e);
                     }
                 }
             }
