@@ -36,9 +36,13 @@ fn sin_cos_is_within_two_ulps_of_the_library() {
             assert!(es <= 2.0 && ec <= 2.0, "x = {x}: sin {} vs {rs}, cos {} vs {rc}", s.0[i], c.0[i]);
         }
     }
-    let (s, c) = sin_cos(F([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, 0.0, 0.0, 0.0, 0.0]));
-    assert!(s.0[..3].iter().chain(&c.0[..3]).all(|v| v.is_nan()));
-    assert_eq!((s.0[3], c.0[3]), (0.0, 1.0));
+    for (i, special) in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY].into_iter().enumerate() {
+        let mut lanes = [0.0; LANES];
+        lanes[i % LANES] = special;
+        let (s, c) = sin_cos(F(lanes));
+        assert!(s.0[i % LANES].is_nan() && c.0[i % LANES].is_nan());
+        assert_eq!((s.0[(i + 1) % LANES], c.0[(i + 1) % LANES]), (0.0, 1.0));
+    }
     eprintln!("worst sin/cos error: {worst:.3} ulp");
 }
 

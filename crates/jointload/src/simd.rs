@@ -22,7 +22,7 @@ use crate::error::{Error, Result};
 use crate::model::Chain;
 
 /// Samples per block.
-pub const LANES: usize = 8;
+pub const LANES: usize = 4;
 
 /// One value per lane.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -354,19 +354,22 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
         }
         sc.d[0] = g.scale1(-m[0]);
         sc.m_own[0] = F::zero();
+        // Sines and cosines first, in a pass of their own: each is a long chain of dependent
+        // operations, and independent links let the processor overlap them.
+        for i in 1..=n {
+            let (sn, cs) = sin_cos(Self::gather(inp.theta, s0, valid, n, i - 1));
+            sc.u[i] = V { x: cs, y: sn };
+        }
         let mut j = V::zero();
         let mut aj = V::zero();
         for i in 1..=n {
-            let th = Self::gather(inp.theta, s0, valid, n, i - 1);
             let w1 = Self::gather(inp.theta_ddot, s0, valid, n, i - 1);
             let thd = Self::gather(inp.theta_dot, s0, valid, n, i - 1);
             let w2 = thd * thd;
-            let (sn, cs) = sin_cos(th);
-            let u = V { x: cs, y: sn };
+            let u = sc.u[i];
             let w = u.perp();
             let r = u.scale1(com[i][0]).add(w.scale1(com[i][1]));
             let ac = aj.add(r.perp().scale(w1)).sub(r.scale(w2));
-            sc.u[i] = u;
             sc.j[i] = j;
             sc.ac[i] = ac;
             let f = ac.sub(g).scale1(m[i]);
