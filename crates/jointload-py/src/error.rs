@@ -1,0 +1,72 @@
+//! Python exceptions of `jointload` and the mapping from [`jointload::Error`].
+//!
+//! ```text
+//! ValueError
+//! └── JointloadError
+//!     ├── ModelError   bad chain description (at construction)
+//!     ├── ShapeError   an array of the wrong shape
+//!     └── InputError   a value outside its domain (tension < 0, coincident attachments, options)
+//! ```
+//!
+//! The message is the core error's `Display`: it names the argument, what was expected, what
+//! was found and the first offending index. Sample indices are flat C-order indices into the
+//! batch shape (`numpy.unravel_index(sample, batch_shape)` gives the position).
+
+use jointload::Error;
+use pyo3::exceptions::PyValueError;
+use pyo3::PyErr;
+
+pyo3::create_exception!(
+    jointload,
+    JointloadError,
+    PyValueError,
+    "Base class of every jointload error; a subclass of ValueError."
+);
+pyo3::create_exception!(
+    jointload,
+    ModelError,
+    JointloadError,
+    "The chain description is not a valid model (raised when the chain is built)."
+);
+pyo3::create_exception!(jointload, ShapeError, JointloadError, "An input array has the wrong shape.");
+pyo3::create_exception!(
+    jointload,
+    InputError,
+    JointloadError,
+    "An input has a value outside its domain (negative tension, coincident muscle attachments, bad option)."
+);
+
+/// The Python exception for a core error. One exhaustive `match` over the variants, with no
+/// wildcard arm: a new variant does not compile until it is mapped here.
+pub fn to_py(err: Error) -> PyErr {
+    let message = err.to_string();
+    match err {
+        Error::NoLinks
+        | Error::NonFinite { .. }
+        | Error::NonPositiveMass { .. }
+        | Error::Negative { .. }
+        | Error::UnknownBody { .. }
+        | Error::BodyIndexOutOfRange { .. }
+        | Error::MuscleOnOneBody { .. }
+        | Error::DuplicateName { .. } => ModelError::new_err(message),
+        Error::Shape { .. } => ShapeError::new_err(message),
+        Error::NegativeTension { .. } | Error::CoincidentAttachments { .. } | Error::InvalidOption { .. } => {
+            InputError::new_err(message)
+        }
+    }
+}
+
+/// An [`InputError`] for an option given a value outside its domain, worded like the core's
+/// [`Error::InvalidOption`].
+pub fn invalid_option(argument: &str, expected: &str, found: impl std::fmt::Display) -> PyErr {
+    to_py(Error::InvalidOption {
+        argument: argument.to_owned(),
+        expected: expected.to_owned(),
+        found: found.to_string(),
+    })
+}
+
+/// A [`ShapeError`] worded like the core's [`Error::Shape`].
+pub fn shape(argument: &str, expected: String, found: String) -> PyErr {
+    to_py(Error::Shape { argument: argument.to_owned(), expected, found })
+}

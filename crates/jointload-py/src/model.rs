@@ -1,0 +1,750 @@
+//! Bindings of [`jointload::model`]: `Link`, `Base`, `Muscle`, `Contact`, `polar` and the
+//! immutable `Chain`.
+//!
+//! The part classes only check types; every value is validated once, by the core
+//! [`jointload::Chain::new`], when the `Chain` is built, so that an error names the item by its
+//! position in the chain (`links[2].mass`).
+
+use std::sync::Arc;
+
+use jointload::{Attachment, Base, BodyRef, Chain, ChainSpec, Contact, Link, Muscle};
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::{PyString, PyTuple, PyType};
+
+use crate::batch;
+use crate::error::{invalid_option, to_py, InputError, ModelError};
+
+/// A point `(x, y)`: any iterable of exactly two real numbers.
+fn extract_point(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<[f64; 2]> {
+    let mut values = Vec::with_capacity(2);
+    for item in obj.try_iter().map_err(|_| {
+        PyTypeError::new_err(format!("{argument}: expected a point (x, y) of two numbers, found {}", type_name(obj)))
+    })? {
+        let item = item?;
+        let v: f64 = item.extract().map_err(|_| {
+            PyTypeError::new_err(format!("{argument}: expected a real number, found {}", type_name(&item)))
+        })?;
+        values.push(v);
+        if values.len() > 2 {
+            break;
+        }
+    }
+    match values[..] {
+        [x, y] => Ok([x, y]),
+        _ => Err(ModelError::new_err(format!(
+            "{argument}: expected a point (x, y) of 2 numbers, found {}{} values",
+            if values.len() > 2 { "more than " } else { "" },
+            values.len().min(2)
+        ))),
+    }
+}
+
+fn extract_number(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<f64> {
+    obj.extract::<f64>()
+        .map_err(|_| PyTypeError::new_err(format!("{argument}: expected a real number, found {}", type_name(obj))))
+}
+
+pub(crate) fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "an object".to_owned())
+}
+
+/// A body reference as the user gave it: a name, or an index (0 the base, `i` link `i`).
+#[derive(Debug, Clone, PartialEq)]
+enum Body {
+    Name(String),
+    Index(i64),
+}
+
+impl Body {
+    fn extract(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<Body> {
+        if let Ok(s) = obj.cast::<PyString>() {
+            return Ok(Body::Name(s.to_cow()?.into_owned()));
+        }
+        match obj.extract::<i64>() {
+            Ok(i) => Ok(Body::Index(i)),
+            Err(_) => Err(PyTypeError::new_err(format!(
+                "{argument}: expected a body name (str) or index (int, 0 is the base), found {}",
+                type_name(obj)
+            ))),
+        }
+    }
+
+    /// The core reference; a negative index is a model error (the core only sees `usize`).
+    fn to_core(&self, argument: &str, n_links: usize) -> PyResult<BodyRef> {
+        match self {
+            Body::Name(s) => Ok(BodyRef::Name(s.clone())),
+            Body::Index(i) => match usize::try_from(*i) {
+                Ok(i) => Ok(BodyRef::Index(i)),
+                Err(_) => Err(ModelError::new_err(format!(
+                    "{argument}: expected a body index in 0..={n_links} (0 is the base), found {i}"
+                ))),
+            },
+        }
+    }
+
+    fn from_core(r: &BodyRef) -> Body {
+        match r {
+            BodyRef::Name(s) => Body::Name(s.clone()),
+            // A validated chain only holds indices 0..=n, far below i64::MAX.
+            BodyRef::Index(i) => Body::Index(i64::try_from(*i).unwrap_or(i64::MAX)),
+        }
+    }
+
+    fn to_object<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(match self {
+            Body::Name(s) => s.into_pyobject(py)?.into_any(),
+            Body::Index(i) => i.into_pyobject(py)?.into_any(),
+        })
+    }
+
+    fn repr(&self) -> String {
+        match self {
+            Body::Name(s) => format!("{s:?}"),
+            Body::Index(i) => i.to_string(),
+        }
+    }
+}
+
+/// `(body, (x, y))`.
+fn extract_attachment(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<(Body, [f64; 2])> {
+    let items: Vec<Bound<'_, PyAny>> = match obj.try_iter() {
+        Ok(it) => it.collect::<PyResult<_>>()?,
+        Err(_) => Vec::new(),
+    };
+    match &items[..] {
+        [body, point] if !obj.is_instance_of::<PyString>() => {
+            Ok((Body::extract(body, argument)?, extract_point(point, &format!("{argument} point"))?))
+        }
+        _ => Err(PyTypeError::new_err(format!(
+            "{argument}: expected a pair (body, (x, y)) with the body a name or an index (0 is the base), found {}",
+            type_name(obj)
+        ))),
+    }
+}
+
+fn fmt_point(p: [f64; 2]) -> String {
+    format!("({:?}, {:?})", p[0], p[1])
+}
+
+/// A rigid link.
+///
+/// Link(name, length, mass, com, inertia)
+///
+/// name: unique among the bodies. length: l_i = |J_i J_(i+1)| in m (>= 0; the last link's
+/// length enters no output). mass: m_i in kg (> 0). com: centre of mass (x, y) in the link
+/// frame, m (origin J_i, x axis toward J_(i+1); use `polar(r, angle)` for the paper's polar
+/// form). inertia: moment of inertia about the centre of mass, kg m^2 (>= 0). Values are
+/// validated when the Chain is built.
+#[pyclass(frozen, eq, module = "jointload._jointload", name = "Link")]
+#[derive(Debug, Clone, PartialEq)]
+pub struct PyLink {
+    /// Unique among the bodies.
+    #[pyo3(get)]
+    name: String,
+    /// l_i, m.
+    #[pyo3(get)]
+    length: f64,
+    /// m_i, kg.
+    #[pyo3(get)]
+    mass: f64,
+    com: [f64; 2],
+    /// Moment of inertia about the centre of mass, kg m^2.
+    #[pyo3(get)]
+    inertia: f64,
+}
+
+#[pymethods]
+impl PyLink {
+    #[new]
+    #[pyo3(signature = (name, length, mass, com, inertia))]
+    fn new(
+        name: String,
+        length: &Bound<'_, PyAny>,
+        mass: &Bound<'_, PyAny>,
+        com: &Bound<'_, PyAny>,
+        inertia: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        Ok(PyLink {
+            name,
+            length: extract_number(length, "Link.length")?,
+            mass: extract_number(mass, "Link.mass")?,
+            com: extract_point(com, "Link.com")?,
+            inertia: extract_number(inertia, "Link.inertia")?,
+        })
+    }
+
+    /// Centre of mass (x, y) in the link frame, m.
+    #[getter]
+    fn com(&self) -> (f64, f64) {
+        (self.com[0], self.com[1])
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Link({:?}, length={:?}, mass={:?}, com={}, inertia={:?})",
+            self.name,
+            self.length,
+            self.mass,
+            fmt_point(self.com),
+            self.inertia
+        )
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyType>, Bound<'py, PyTuple>)> {
+        let s = slf.get();
+        let args = (s.name.clone(), s.length, s.mass, s.com(), s.inertia).into_pyobject(slf.py())?;
+        Ok((slf.get_type(), args))
+    }
+}
+
+impl PyLink {
+    fn to_core(&self) -> Link {
+        Link::new(self.name.clone(), self.length, self.mass, self.com, self.inertia)
+    }
+    fn from_core(l: &Link) -> Self {
+        PyLink { name: l.name.clone(), length: l.length, mass: l.mass, com: l.com, inertia: l.inertia }
+    }
+}
+
+/// The base ("link 0"): fixed, or translating with a given acceleration of joint 1.
+///
+/// Base(name, mass=0.0, com=(0.0, 0.0))
+///
+/// Its frame is the world frame (origin J_1); points on the base are world-frame points.
+/// mass (kg, >= 0) enters only the proximal formulation; com (world frame, m) enters no output
+/// and is kept so that a model file describes the body completely.
+#[pyclass(frozen, eq, module = "jointload._jointload", name = "Base")]
+#[derive(Debug, Clone, PartialEq)]
+pub struct PyBase {
+    /// Unique among the bodies.
+    #[pyo3(get)]
+    name: String,
+    /// m_0, kg.
+    #[pyo3(get)]
+    mass: f64,
+    com: [f64; 2],
+}
+
+#[pymethods]
+impl PyBase {
+    #[new]
+    #[pyo3(signature = (name, mass = 0.0, com = None), text_signature = "(name, mass=0.0, com=(0.0, 0.0))")]
+    fn new(name: String, mass: f64, com: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let com = match com {
+            Some(c) => extract_point(c, "Base.com")?,
+            None => [0.0, 0.0],
+        };
+        Ok(PyBase { name, mass, com })
+    }
+
+    /// Centre of mass (x, y) in the world frame, m.
+    #[getter]
+    fn com(&self) -> (f64, f64) {
+        (self.com[0], self.com[1])
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Base({:?}, mass={:?}, com={})", self.name, self.mass, fmt_point(self.com))
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyType>, Bound<'py, PyTuple>)> {
+        let s = slf.get();
+        let args = (s.name.clone(), s.mass, s.com()).into_pyobject(slf.py())?;
+        Ok((slf.get_type(), args))
+    }
+}
+
+impl PyBase {
+    fn to_core(&self) -> Base {
+        Base::new(self.name.clone(), self.mass, self.com)
+    }
+    fn from_core(b: &Base) -> Self {
+        PyBase { name: b.name.clone(), mass: b.mass, com: b.com }
+    }
+}
+
+/// A muscle: a straight line of action between two attachments on different bodies.
+///
+/// Muscle(name, origin, insertion)
+///
+/// origin and insertion are pairs (body, (x, y)): the body by name, or by index with 0 the base
+/// and i link i; the point in that body's frame (world frame for the base), m. The order of the
+/// two ends does not matter. With tension T >= 0 the force on each attached body has magnitude
+/// T and points toward the other attachment; the muscle spans every joint between its bodies.
+#[pyclass(frozen, eq, module = "jointload._jointload", name = "Muscle")]
+#[derive(Debug, Clone, PartialEq)]
+pub struct PyMuscle {
+    /// Unique among the muscles.
+    #[pyo3(get)]
+    name: String,
+    origin: (Body, [f64; 2]),
+    insertion: (Body, [f64; 2]),
+}
+
+#[pymethods]
+impl PyMuscle {
+    #[new]
+    #[pyo3(signature = (name, origin, insertion))]
+    fn new(name: String, origin: &Bound<'_, PyAny>, insertion: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Ok(PyMuscle {
+            name,
+            origin: extract_attachment(origin, "Muscle.origin")?,
+            insertion: extract_attachment(insertion, "Muscle.insertion")?,
+        })
+    }
+
+    /// (body, (x, y)) of one end.
+    #[getter]
+    fn origin<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        attachment_to_object(py, &self.origin)
+    }
+
+    /// (body, (x, y)) of the other end.
+    #[getter]
+    fn insertion<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        attachment_to_object(py, &self.insertion)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Muscle({:?}, origin=({}, {}), insertion=({}, {}))",
+            self.name,
+            self.origin.0.repr(),
+            fmt_point(self.origin.1),
+            self.insertion.0.repr(),
+            fmt_point(self.insertion.1)
+        )
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyType>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let s = slf.get();
+        let args = (s.name.clone(), s.origin(py)?, s.insertion(py)?).into_pyobject(py)?;
+        Ok((slf.get_type(), args))
+    }
+}
+
+fn attachment_to_object<'py>(py: Python<'py>, a: &(Body, [f64; 2])) -> PyResult<Bound<'py, PyTuple>> {
+    (a.0.to_object(py)?, (a.1[0], a.1[1])).into_pyobject(py)
+}
+
+impl PyMuscle {
+    fn to_core(&self, index: usize, n_links: usize) -> PyResult<Muscle> {
+        let end = |(body, point): &(Body, [f64; 2]), which: &str| -> PyResult<Attachment> {
+            Ok(Attachment { link: body.to_core(&format!("muscles[{index}].{which}"), n_links)?, point: *point })
+        };
+        Ok(Muscle {
+            name: self.name.clone(),
+            origin: end(&self.origin, "origin")?,
+            insertion: end(&self.insertion, "insertion")?,
+        })
+    }
+    fn from_core(m: &Muscle) -> Self {
+        PyMuscle {
+            name: m.name.clone(),
+            origin: (Body::from_core(&m.origin.link), m.origin.point),
+            insertion: (Body::from_core(&m.insertion.link), m.insertion.point),
+        }
+    }
+}
+
+/// A named contact on a body.
+///
+/// Contact(name, link, point=(0.0, 0.0))
+///
+/// link: the body by name, or by index with 0 the base and i link i. point: default
+/// application point in that body's frame (world frame for the base), m. Per sample the
+/// contact carries a world-frame force, optionally its own point and a free moment.
+#[pyclass(frozen, eq, module = "jointload._jointload", name = "Contact")]
+#[derive(Debug, Clone, PartialEq)]
+pub struct PyContact {
+    /// Unique among the contacts.
+    #[pyo3(get)]
+    name: String,
+    link: Body,
+    point: [f64; 2],
+}
+
+#[pymethods]
+impl PyContact {
+    #[new]
+    #[pyo3(signature = (name, link, point = None), text_signature = "(name, link, point=(0.0, 0.0))")]
+    fn new(name: String, link: &Bound<'_, PyAny>, point: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let point = match point {
+            Some(p) => extract_point(p, "Contact.point")?,
+            None => [0.0, 0.0],
+        };
+        Ok(PyContact { name, link: Body::extract(link, "Contact.link")?, point })
+    }
+
+    /// The body it acts on (name or index, as given).
+    #[getter]
+    fn link<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.link.to_object(py)
+    }
+
+    /// Default application point (x, y) in the body's frame, m.
+    #[getter]
+    fn point(&self) -> (f64, f64) {
+        (self.point[0], self.point[1])
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Contact({:?}, link={}, point={})", self.name, self.link.repr(), fmt_point(self.point))
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyType>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let s = slf.get();
+        let args = (s.name.clone(), s.link(py)?, s.point()).into_pyobject(py)?;
+        Ok((slf.get_type(), args))
+    }
+}
+
+impl PyContact {
+    fn to_core(&self, index: usize, n_links: usize) -> PyResult<Contact> {
+        Ok(Contact {
+            name: self.name.clone(),
+            link: self.link.to_core(&format!("contacts[{index}].link"), n_links)?,
+            point: self.point,
+        })
+    }
+    fn from_core(c: &Contact) -> Self {
+        PyContact { name: c.name.clone(), link: Body::from_core(&c.link), point: c.point }
+    }
+}
+
+/// A point given in polar form: (r cos(angle), r sin(angle)).
+///
+/// The paper's (l_Ci, eps_Ci) description of a centre of mass in a link frame: distance r (m)
+/// from the frame origin, angle (rad) counter-clockwise from the frame's x axis.
+#[pyfunction]
+pub fn polar(r: f64, angle: f64) -> (f64, f64) {
+    let p = jointload::polar(r, angle);
+    (p[0], p[1])
+}
+
+fn items<'py, T: pyo3::PyClass>(
+    obj: Option<&Bound<'py, PyAny>>,
+    argument: &str,
+    class: &str,
+) -> PyResult<Vec<Bound<'py, T>>> {
+    let Some(obj) = obj else { return Ok(Vec::new()) };
+    let iter = obj.try_iter().map_err(|_| {
+        PyTypeError::new_err(format!("{argument}: expected an iterable of {class}, found {}", type_name(obj)))
+    })?;
+    let mut out = Vec::new();
+    for (i, item) in iter.enumerate() {
+        let item = item?;
+        let t = item.cast_into::<T>().map_err(|e| {
+            PyTypeError::new_err(format!(
+                "{argument}[{i}]: expected a jointload.{class}, found {}",
+                type_name(e.into_inner().as_any())
+            ))
+        })?;
+        out.push(t);
+    }
+    Ok(out)
+}
+
+/// A validated, immutable planar chain of n links on a base.
+///
+/// Chain(links, base=None, muscles=(), contacts=(), gravity=(0.0, -9.81))
+///
+/// Bodies are numbered as in Biscarini (2021): 0 is the base, 1..n the links from the base
+/// outward; joint k joins body k-1 and link k at J_k, J_1 is the world origin, and joint k is
+/// stored at index k-1 of every output. Angles are absolute (from the world X axis,
+/// counter-clockwise positive); link i's frame has origin J_i and x axis toward J_(i+1).
+/// base=None gives Base("base"). gravity is a world-frame vector, m/s^2.
+///
+/// Raises ModelError for non-finite numbers, link masses <= 0, negative lengths, inertias or
+/// base mass, unknown body names or indices, a muscle with both ends on one body, and
+/// duplicate names. The chain is picklable and round-trips through to_json()/from_json().
+#[pyclass(frozen, module = "jointload._jointload", name = "Chain")]
+pub struct PyChain {
+    pub(crate) inner: Arc<Chain>,
+}
+
+#[pymethods]
+impl PyChain {
+    #[new]
+    #[pyo3(
+        signature = (links, base = None, muscles = None, contacts = None, gravity = None),
+        text_signature = "(links, base=None, muscles=(), contacts=(), gravity=(0.0, -9.81))"
+    )]
+    fn new(
+        links: &Bound<'_, PyAny>,
+        base: Option<&Bound<'_, PyAny>>,
+        muscles: Option<&Bound<'_, PyAny>>,
+        contacts: Option<&Bound<'_, PyAny>>,
+        gravity: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let links = items::<PyLink>(Some(links), "links", "Link")?;
+        let n = links.len();
+        let base = match base {
+            None => Base::default(),
+            Some(b) => match b.cast::<PyBase>() {
+                Ok(b) => b.get().to_core(),
+                Err(_) => {
+                    return Err(PyTypeError::new_err(format!(
+                        "base: expected a jointload.Base or None, found {}",
+                        type_name(b)
+                    )))
+                }
+            },
+        };
+        let muscles = items::<PyMuscle>(muscles, "muscles", "Muscle")?
+            .iter()
+            .enumerate()
+            .map(|(i, m)| m.get().to_core(i, n))
+            .collect::<PyResult<Vec<_>>>()?;
+        let contacts = items::<PyContact>(contacts, "contacts", "Contact")?
+            .iter()
+            .enumerate()
+            .map(|(i, c)| c.get().to_core(i, n))
+            .collect::<PyResult<Vec<_>>>()?;
+        let gravity = match gravity {
+            Some(g) => extract_point(g, "gravity")?,
+            None => jointload::DEFAULT_GRAVITY,
+        };
+        let spec =
+            ChainSpec { links: links.iter().map(|l| l.get().to_core()).collect(), base, muscles, contacts, gravity };
+        Ok(PyChain { inner: Arc::new(Chain::new(spec).map_err(to_py)?) })
+    }
+
+    /// Number of links n (the base not counted).
+    #[getter]
+    fn n_links(&self) -> usize {
+        self.inner.n_links()
+    }
+
+    /// Number of muscles M.
+    #[getter]
+    fn n_muscles(&self) -> usize {
+        self.inner.n_muscles()
+    }
+
+    /// Number of contacts C.
+    #[getter]
+    fn n_contacts(&self) -> usize {
+        self.inner.n_contacts()
+    }
+
+    /// Link names, proximal to distal (the base excluded).
+    #[getter]
+    fn link_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, self.inner.link_names())
+    }
+
+    /// The base's name.
+    #[getter]
+    fn base_name(&self) -> &str {
+        self.inner.base_name()
+    }
+
+    /// Muscle names, in the order their tensions are given.
+    #[getter]
+    fn muscle_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, self.inner.muscle_names())
+    }
+
+    /// Contact names, in the order their loads are given.
+    #[getter]
+    fn contact_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, self.inner.contact_names())
+    }
+
+    /// World-frame gravity, m/s^2.
+    #[getter]
+    fn gravity(&self) -> (f64, f64) {
+        let g = self.inner.gravity();
+        (g[0], g[1])
+    }
+
+    /// The links, as given.
+    #[getter]
+    fn links<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let v = self.inner.spec().links.iter().map(PyLink::from_core).collect::<Vec<_>>();
+        PyTuple::new(py, v)
+    }
+
+    /// The base.
+    #[getter]
+    fn base(&self) -> PyBase {
+        PyBase::from_core(&self.inner.spec().base)
+    }
+
+    /// The muscles, as given.
+    #[getter]
+    fn muscles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let v = self.inner.spec().muscles.iter().map(PyMuscle::from_core).collect::<Vec<_>>();
+        PyTuple::new(py, v)
+    }
+
+    /// The contacts, as given.
+    #[getter]
+    fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let v = self.inner.spec().contacts.iter().map(PyContact::from_core).collect::<Vec<_>>();
+        PyTuple::new(py, v)
+    }
+
+    /// The joints a muscle spans, as 1-based joint numbers (joint k joins body k-1 and link k
+    /// and is stored at index k-1 of the outputs). The muscle is given by name or by its
+    /// position in `muscles`.
+    fn spanned_joints<'py>(&self, py: Python<'py>, muscle: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+        let m = self.inner.n_muscles();
+        let expected = format!("a muscle name in {:?} or an index in 0..{m}", self.inner.muscle_names());
+        let index = if let Ok(s) = muscle.cast::<PyString>() {
+            let s = s.to_cow()?;
+            let s: &str = &s;
+            self.inner.muscle_index(s).ok_or_else(|| invalid_option("muscle", &expected, format!("{s:?}")))?
+        } else if let Ok(i) = muscle.extract::<i64>() {
+            usize::try_from(i).ok().filter(|&i| i < m).ok_or_else(|| invalid_option("muscle", &expected, i))?
+        } else {
+            return Err(PyTypeError::new_err(format!(
+                "muscle: expected a muscle name (str) or index (int), found {}",
+                type_name(muscle)
+            )));
+        };
+        PyTuple::new(py, self.inner.spanned_joints(index).collect::<Vec<usize>>())
+    }
+
+    /// The chain as JSON (its description, as written by users). indent=None gives one line.
+    #[pyo3(signature = (indent = None))]
+    fn to_json(&self, indent: Option<usize>) -> PyResult<String> {
+        let bytes = match indent {
+            None => serde_json::to_vec(&*self.inner),
+            Some(k) => {
+                let pad = vec![b' '; k.min(64)];
+                let mut buf = Vec::new();
+                let fmt = serde_json::ser::PrettyFormatter::with_indent(&pad);
+                let mut ser = serde_json::Serializer::with_formatter(&mut buf, fmt);
+                serde::Serialize::serialize(&*self.inner, &mut ser).map(|()| buf)
+            }
+        }
+        .map_err(|e| InputError::new_err(format!("to_json: {e}")))?;
+        String::from_utf8(bytes).map_err(|e| InputError::new_err(format!("to_json: {e}")))
+    }
+
+    /// A chain from the JSON of `to_json()`; validated like the constructor (ModelError).
+    #[classmethod]
+    fn from_json(_cls: &Bound<'_, PyType>, s: &str) -> PyResult<Self> {
+        let spec: ChainSpec = serde_json::from_str(s)
+            .map_err(|e| ModelError::new_err(format!("json: expected a chain description, {e}")))?;
+        Ok(PyChain { inner: Arc::new(Chain::new(spec).map_err(to_py)?) })
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let from_json = slf.get_type().getattr("from_json")?;
+        Ok((from_json, (slf.get().to_json(None)?,)))
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        match other.cast::<PyChain>() {
+            Ok(o) => self.inner.spec() == o.get().inner.spec(),
+            Err(_) => false,
+        }
+    }
+
+    fn __repr__(&self) -> String {
+        let spec = self.inner.spec();
+        let mut s = String::from("Chain(\n    links=[\n");
+        for l in &spec.links {
+            s += &format!("        {},\n", PyLink::from_core(l).__repr__());
+        }
+        s += "    ],\n";
+        s += &format!("    base={},\n", PyBase::from_core(&spec.base).__repr__());
+        s += "    muscles=[";
+        if !spec.muscles.is_empty() {
+            s += "\n";
+            for (i, m) in spec.muscles.iter().enumerate() {
+                // i < n_muscles: the spec's muscles are the chain's, in order.
+                let spans: Vec<usize> = self.inner.spanned_joints(i).collect();
+                s += &format!("        {},  # spans joints {spans:?}\n", PyMuscle::from_core(m).__repr__());
+            }
+            s += "    ";
+        }
+        s += "],\n    contacts=[";
+        if !spec.contacts.is_empty() {
+            s += "\n";
+            for c in &spec.contacts {
+                s += &format!("        {},\n", PyContact::from_core(c).__repr__());
+            }
+            s += "    ";
+        }
+        s += &format!("],\n    gravity={},\n)", fmt_point(spec.gravity));
+        s
+    }
+
+    /// Joint torques and joint reaction forces of a batch of samples.
+    ///
+    /// theta, theta_dot, theta_ddot: (..., n) absolute link angles (rad) and their first and
+    /// second time derivatives; any leading batch shape, returned unchanged (an empty batch
+    /// works). Optional inputs default to zero and must share theta's batch shape:
+    /// muscle_forces (..., M) tensions >= 0 in N; contact_forces (..., C, 2) world-frame
+    /// forces in N; contact_points (..., C, 2) application points in m, in each contact's body
+    /// frame (contact_point_frame="link") or the world frame ("world"), defaulting to the
+    /// model's points; contact_moments (..., C) free moments in N m, counter-clockwise
+    /// positive; base_acceleration (..., 2) world-frame acceleration of J_1 in m/s^2 (the base
+    /// translates without rotating; same as gravity - base_acceleration everywhere).
+    ///
+    /// formulation: "distal" (Eqs. 9 and 23: loads on the links distal to each joint; the base
+    /// load is never used) or "proximal" (Eqs. 10 and 24: the base load and the links
+    /// proximal to the joint for the joint force). contributions: reserved; only False is
+    /// accepted in this version. threads: None uses every core, 1 the calling thread only,
+    /// k > 1 a pool of k threads (at most 1024). The GIL is released during the computation.
+    ///
+    /// Inputs may be any array-like convertible to float64 (lists, float32, C or Fortran order,
+    /// strided views). A NaN or infinity in one sample makes only that sample's outputs NaN.
+    /// Raises ShapeError for a wrong shape, InputError for a negative tension, coincident
+    /// muscle attachments in a sample or a bad option.
+    #[pyo3(signature = (
+        theta, theta_dot, theta_ddot, *, muscle_forces = None, contact_forces = None, contact_points = None,
+        contact_point_frame = "link", contact_moments = None, base_acceleration = None, formulation = "distal",
+        contributions = false, threads = None
+    ))]
+    #[allow(clippy::too_many_arguments)] // The keyword arguments of SPEC §4, one Rust argument each.
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        theta: &Bound<'py, PyAny>,
+        theta_dot: &Bound<'py, PyAny>,
+        theta_ddot: &Bound<'py, PyAny>,
+        muscle_forces: Option<&Bound<'py, PyAny>>,
+        contact_forces: Option<&Bound<'py, PyAny>>,
+        contact_points: Option<&Bound<'py, PyAny>>,
+        contact_point_frame: &str,
+        contact_moments: Option<&Bound<'py, PyAny>>,
+        base_acceleration: Option<&Bound<'py, PyAny>>,
+        formulation: &str,
+        contributions: bool,
+        threads: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<batch::PyInverseDynamics> {
+        let args = batch::Arguments {
+            theta,
+            theta_dot,
+            theta_ddot,
+            muscle_forces,
+            contact_forces,
+            contact_points,
+            contact_point_frame,
+            contact_moments,
+            base_acceleration,
+            formulation,
+            contributions,
+            threads,
+        };
+        batch::inverse_dynamics(py, &self.inner, &args)
+    }
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyLink>()?;
+    m.add_class::<PyBase>()?;
+    m.add_class::<PyMuscle>()?;
+    m.add_class::<PyContact>()?;
+    m.add_class::<PyChain>()?;
+    m.add_function(wrap_pyfunction!(polar, m)?)?;
+    Ok(())
+}

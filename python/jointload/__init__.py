@@ -1,0 +1,66 @@
+"""jointload: closed-form joint torques and joint reaction forces of planar n-link chains.
+
+The method is Biscarini, A. (2021), *Non-Slender n-Link Chain Driven by Single-Joint and
+Multi-Joint Muscle Actuators: Closed-Form Dynamic Equations and Joint Reaction Forces*,
+Appl. Sci. 11, 6860, https://doi.org/10.3390/app11156860.
+
+Conventions (SI units, radians):
+
+* World frame: X horizontal, Y up, counter-clockwise positive; its origin is joint 1 (J_1).
+* Bodies: 0 is the base, 1..n the links from the base outward. Joint k joins body k-1 and
+  link k at J_k and is stored at index k-1 of every output. Where a body is given by index,
+  0 is the base and i is link i.
+* theta_i is the *absolute* angle of link i from the world X axis. Link i's frame has its
+  origin at J_i and its x axis toward J_(i+1); points on a link are given in its frame, points
+  on the base in the world frame.
+* joint_force[..., k-1, :] is the force on body k-1 exerted by link k at J_k (world frame),
+  including the spanning muscles' share; the force on link k is its negative.
+
+Example::
+
+    import numpy as np
+    import jointload as jl
+
+    chain = jl.Chain(
+        links=[jl.Link("upper_arm", length=0.30, mass=2.0, com=(0.13, 0.0), inertia=0.015),
+               jl.Link("forearm", length=0.27, mass=1.5, com=(0.12, 0.0), inertia=0.010)],
+        muscles=[jl.Muscle("biceps", origin=("base", (0.0, 0.02)), insertion=("forearm", (0.04, 0.01)))],
+    )
+    theta = np.array([[0.1, 0.9], [-0.2, 0.5]])
+    res = chain.inverse_dynamics(theta, np.zeros_like(theta), np.zeros_like(theta),
+                                 muscle_forces=[[150.0], [120.0]])
+    res.joint_torque            # (2, 2), N m
+    res.joint_force_in_link_frame(on="distal")   # (2, 2, 2): compression, shear
+"""
+
+from jointload._jointload import (
+    MAX_THREADS,
+    Base,
+    Chain,
+    Contact,
+    InputError,
+    InverseDynamics,
+    JointloadError,
+    Link,
+    ModelError,
+    Muscle,
+    ShapeError,
+    __version__,
+    polar,
+)
+
+__all__ = [
+    "MAX_THREADS",
+    "Base",
+    "Chain",
+    "Contact",
+    "InputError",
+    "InverseDynamics",
+    "JointloadError",
+    "Link",
+    "ModelError",
+    "Muscle",
+    "ShapeError",
+    "__version__",
+    "polar",
+]

@@ -1,0 +1,229 @@
+"""Seated leg extension: knee torque, quadriceps tension and tibiofemoral load.
+
+The exercise of Biscarini et al. (2014) on a bench: the subject sits with the thigh horizontal
+and fixed (the base, body 0), and extends the knee against an ankle weight. The shank and foot
+are one rigid link (n = 1) whose joint J_1 is the knee. World frame: X forward, Y up, origin at
+the knee; the link angle theta is the absolute shank angle, so knee flexion = -theta
+(theta = -90 deg: shank vertical, knee flexed 90 deg; theta = 0: full extension).
+
+Model data (published magnitudes, carried over with their sources):
+
+* Shank + foot: Winter, D. A. (2009), *Biomechanics and Motor Control of Human Movement*,
+  4th ed., Table 4.1, row "foot + leg" (Dempster's data): mass 0.061 of body mass, centre of
+  mass 0.606 of the segment length from the knee (femoral condyles), radius of gyration
+  0.416 of the segment length about the centre of mass. Segment length: the leg, femoral
+  condyles to medial malleolus, 0.246 of stature (Winter, after Drillis and Contini).
+* Quadriceps via the patellar tendon: a straight line from the inferior pole of the patella
+  (a point fixed on the thigh) to the tibial tuberosity. With the points below its moment arm
+  about the knee grows from about 27 mm at 90 deg of flexion to about 54 mm at full
+  extension, in the range of in-vivo MRI data (about 20 mm in deep flexion to 50 mm near
+  extension), and the tendon pulls the tibia anteriorly near extension and posteriorly in
+  deep flexion, as reported.
+* Hamstrings: biceps femoris long head and semimembranosus, from the ischial tuberosity to
+  the posterior proximal tibia/fibula, at a fixed co-contraction: tension = activation x
+  maximal isometric force, with activations 9 % (biceps femoris) and 25 % (semimembranosus)
+  of MVIC as measured in leg extension at 30 % of one-repetition maximum (Biscarini et al.
+  2014, Am. J. Sports Med. 42:2103) and maximal isometric forces 1313 N and 2201 N
+  (Rajagopal et al. 2015, IEEE Trans. Biomed. Eng. 63:2068). Tension = activation x maximal
+  force ignores force-length-velocity effects; it is a demonstration value.
+* Load: an ankle weight at the malleolus; its inertia is included, so the force it exerts on
+  the shank is m_w (g - a_ankle).
+
+The quadriceps tension is solved per sample from the library itself: the required knee torque
+(joint_torque, which no muscle enters) minus the hamstrings' torque, divided by the torque of
+a unit quadriceps tension (muscle_torque with tension 1 N), both from one batched call; a
+second call with those tensions gives the joint loads (and a residual torque of ~0).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+import jointload as jl
+
+# Winter (2009), Table 4.1, "foot + leg" row, and the leg length as a fraction of stature.
+FOOT_LEG_MASS_FRACTION = 0.061
+FOOT_LEG_COM_FROM_KNEE = 0.606
+FOOT_LEG_GYRATION_ABOUT_COM = 0.416
+LEG_LENGTH_PER_STATURE = 0.246
+
+# Rajagopal et al. (2015): maximal isometric forces, N.
+BICEPS_FEMORIS_LONG_HEAD_MAX = 1313.0
+SEMIMEMBRANOSUS_MAX = 2201.0
+# Biscarini et al. (2014): co-contraction in leg extension at 30 % 1RM, fraction of MVIC.
+BICEPS_FEMORIS_ACTIVATION = 0.09
+SEMIMEMBRANOSUS_ACTIVATION = 0.25
+
+# Attachment points, m. Thigh (base) points are in the world frame (origin at the knee, X
+# forward, Y up: the thigh's anterior surface faces +Y, the hip is at -X); shank points are in
+# the shank frame (x from the knee toward the ankle, y anterior, i.e. k x u).
+PATELLA_INFERIOR_POLE = (0.020, 0.050)
+TIBIAL_TUBEROSITY = (0.060, 0.035)
+ISCHIAL_TUBEROSITY = (-0.410, -0.060)
+SEMIMEMBRANOSUS_INSERTION = (0.025, -0.030)
+BICEPS_FEMORIS_INSERTION = (0.020, -0.035)
+
+
+def leg_extension_chain(body_mass: float = 75.0, stature: float = 1.75) -> jl.Chain:
+    """The seated leg-extension model: thigh as base, shank + foot as one link."""
+    length = LEG_LENGTH_PER_STATURE * stature
+    mass = FOOT_LEG_MASS_FRACTION * body_mass
+    inertia = mass * (FOOT_LEG_GYRATION_ABOUT_COM * length) ** 2
+    return jl.Chain(
+        links=[
+            jl.Link(
+                "shank_foot", length=length, mass=mass, com=(FOOT_LEG_COM_FROM_KNEE * length, 0.0), inertia=inertia
+            )
+        ],
+        base=jl.Base("thigh"),
+        muscles=[
+            jl.Muscle("quadriceps", origin=("thigh", PATELLA_INFERIOR_POLE), insertion=("shank_foot", TIBIAL_TUBEROSITY)),
+            jl.Muscle(
+                "biceps_femoris_long_head",
+                origin=("thigh", ISCHIAL_TUBEROSITY),
+                insertion=("shank_foot", BICEPS_FEMORIS_INSERTION),
+            ),
+            jl.Muscle(
+                "semimembranosus",
+                origin=("thigh", ISCHIAL_TUBEROSITY),
+                insertion=("shank_foot", SEMIMEMBRANOSUS_INSERTION),
+            ),
+        ],
+        contacts=[jl.Contact("ankle_weight", link="shank_foot", point=(length, 0.0))],
+    )
+
+
+def knee_trajectory(
+    n_samples: int = 301, period: float = 3.0
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Knee flexion 90 deg -> 0 deg -> 90 deg over one period, cosine profile.
+
+    Flexion phi(t) = 45 deg (1 + cos(2 pi t / T)); the shank angle is theta = -phi, with
+    analytic derivatives. Returns t (N,) and theta, theta_dot, theta_ddot (N, 1).
+    """
+    t = np.linspace(0.0, period, n_samples)
+    amplitude = math.radians(45.0)
+    w = 2.0 * math.pi / period
+    theta = -amplitude * (1.0 + np.cos(w * t))
+    theta_dot = amplitude * w * np.sin(w * t)
+    theta_ddot = amplitude * w * w * np.cos(w * t)
+    return t, theta[:, None], theta_dot[:, None], theta_ddot[:, None]
+
+
+@dataclass(frozen=True)
+class LegExtension:
+    """Per-sample results of the demo (SI units, angles in rad)."""
+
+    t: NDArray[np.float64]
+    knee_flexion: NDArray[np.float64]
+    knee_torque: NDArray[np.float64]
+    quadriceps_moment_arm: NDArray[np.float64]
+    muscle_forces: NDArray[np.float64]
+    joint_force: NDArray[np.float64]
+    compression: NDArray[np.float64]
+    shear: NDArray[np.float64]
+    residual_torque: NDArray[np.float64]
+
+
+def leg_extension(
+    body_mass: float = 75.0, stature: float = 1.75, load_mass: float = 15.0, n_samples: int = 301
+) -> LegExtension:
+    """Run the leg-extension example; see the module docstring."""
+    chain = leg_extension_chain(body_mass, stature)
+    t, theta, theta_dot, theta_ddot = knee_trajectory(n_samples)
+    length = chain.links[0].length
+    # Ankle-weight force on the shank: m_w (g - a_ankle), a_ankle = l (theta_ddot w - theta_dot^2 u).
+    th, thd, thdd = theta[:, 0], theta_dot[:, 0], theta_ddot[:, 0]
+    u = np.stack([np.cos(th), np.sin(th)], axis=-1)
+    w = np.stack([-np.sin(th), np.cos(th)], axis=-1)
+    a_ankle = length * (thdd[:, None] * w - (thd**2)[:, None] * u)
+    load = load_mass * (np.asarray(chain.gravity) - a_ankle)
+    contact_forces = load[:, None, :]  # (N, 1 contact, 2)
+
+    hamstrings = np.array(
+        [
+            BICEPS_FEMORIS_ACTIVATION * BICEPS_FEMORIS_LONG_HEAD_MAX,
+            SEMIMEMBRANOSUS_ACTIVATION * SEMIMEMBRANOSUS_MAX,
+        ]
+    )
+    # Call 1, a (2, N) batch: row 0 with the hamstrings only, row 1 with a unit quadriceps tension.
+    probe = np.zeros((2, n_samples, 3))
+    probe[0, :, 1:] = hamstrings
+    probe[1, :, 0] = 1.0
+    stack = np.broadcast_to
+    first = chain.inverse_dynamics(
+        stack(theta, (2,) + theta.shape),
+        stack(theta_dot, (2,) + theta.shape),
+        stack(theta_ddot, (2,) + theta.shape),
+        muscle_forces=probe,
+        contact_forces=stack(contact_forces, (2,) + contact_forces.shape),
+    )
+    required = first.joint_torque[0, :, 0]
+    hamstring_torque = first.muscle_torque[0, :, 0]
+    moment_arm = first.muscle_torque[1, :, 0]  # N m per N of tension = m
+    quadriceps = np.maximum((required - hamstring_torque) / moment_arm, 0.0)
+
+    # Call 2: the solved tensions.
+    tensions = np.column_stack([quadriceps, np.broadcast_to(hamstrings, (n_samples, 2))])
+    res = chain.inverse_dynamics(theta, theta_dot, theta_ddot, muscle_forces=tensions, contact_forces=contact_forces)
+    on_tibia = res.joint_force_in_link_frame(on="distal")
+    return LegExtension(
+        t=t,
+        knee_flexion=-theta[:, 0],
+        knee_torque=res.joint_torque[:, 0],
+        quadriceps_moment_arm=moment_arm,
+        muscle_forces=tensions,
+        joint_force=res.joint_force[:, 0, :],
+        compression=on_tibia[:, 0, 0],
+        shear=on_tibia[:, 0, 1],
+        residual_torque=res.residual_torque[:, 0],
+    )
+
+
+def format_table(r: LegExtension, rows: int = 13) -> str:
+    """A fixed-width table of about `rows` samples spread over the motion."""
+    idx = np.unique(np.linspace(0, len(r.t) - 1, rows).round().astype(int))
+    header = (
+        f"{'t':>5} {'knee flexion':>12} {'ext. torque':>11} {'quad arm':>8} {'quadriceps':>10} "
+        f"{'|joint force|':>13} {'compression':>11} {'shear':>8}\n"
+        f"{'(s)':>5} {'(deg)':>12} {'(N m)':>11} {'(mm)':>8} {'(N)':>10} "
+        f"{'(N)':>13} {'(N)':>11} {'(N)':>8}"
+    )
+    lines = [header, "-" * len(header.splitlines()[0])]
+    for i in idx:
+        lines.append(
+            f"{r.t[i]:5.2f} {math.degrees(r.knee_flexion[i]):12.1f} {r.knee_torque[i]:11.1f} "
+            f"{1000 * r.quadriceps_moment_arm[i]:8.1f} {r.muscle_forces[i, 0]:10.0f} "
+            f"{float(np.hypot(*r.joint_force[i])):13.0f} {r.compression[i]:11.0f} {r.shear[i]:8.0f}"
+        )
+    return "\n".join(lines)
+
+
+def report(body_mass: float = 75.0, stature: float = 1.75, load_mass: float = 15.0) -> str:
+    """The demo's printed text."""
+    r = leg_extension(body_mass, stature, load_mass)
+    chain = leg_extension_chain(body_mass, stature)
+    shank = chain.links[0]
+    bf, sm = r.muscle_forces[0, 1], r.muscle_forces[0, 2]
+    return "\n".join(
+        [
+            "Seated leg extension (jointload demo): knee 90 -> 0 -> 90 deg flexion in 3 s",
+            f"  subject {body_mass:g} kg, {stature:g} m; shank + foot {shank.mass:.2f} kg, "
+            f"{shank.length:.3f} m, I_C {shank.inertia:.4f} kg m^2 (Winter 2009, Table 4.1)",
+            f"  ankle weight {load_mass:g} kg; hamstring co-contraction: biceps femoris {bf:.0f} N, "
+            f"semimembranosus {sm:.0f} N",
+            "",
+            format_table(r),
+            "",
+            "ext. torque: knee torque required by the motion (extension positive); quad arm: quadriceps",
+            "moment arm; quadriceps: tension that makes the muscles produce that torque. Compression",
+            "and shear: the femur's force on the tibia (bone-on-bone plus ligaments) in the tibial",
+            "frame; shear > 0: the femur pushes the tibia anteriorly (a PCL-type load); shear < 0:",
+            "it pulls the tibia posteriorly, the restraint the ACL provides near extension.",
+            f"max |residual torque| over the motion: {np.max(np.abs(r.residual_torque)):.1e} N m",
+        ]
+    )
