@@ -325,13 +325,15 @@ fn nan_in_one_sample_stays_in_that_sample() {
     let case = jointload_suite::seeded_case(5, 1500, true, 7);
     let clean = run(&case, Formulation::Distal);
     let n = case.chain.n_links();
-    for (which, s) in [(0, 3usize), (1, 700), (2, 1499), (3, 1000)] {
+    for (which, s) in [(0, 3usize), (1, 700), (2, 1499), (3, 1000), (4, 5), (5, 6)] {
         let mut bad = case.clone();
         match which {
             0 => bad.theta[s * n + 2] = f64::NAN,
             1 => bad.theta_dot[s * n] = f64::INFINITY,
             2 => bad.contact_forces[s * 2 * n + 1] = f64::NAN,
-            _ => bad.muscle_forces[s * bad.chain.n_muscles()] = f64::NAN,
+            3 => bad.muscle_forces[s * bad.chain.n_muscles()] = f64::NAN,
+            4 => bad.theta_ddot[s * n + 1] = f64::NEG_INFINITY,
+            _ => bad.contact_moments[s * n] = f64::INFINITY,
         }
         for p in [Parallelism::Sequential, Parallelism::Threads(2)] {
             let out = inverse_dynamics(
@@ -340,10 +342,36 @@ fn nan_in_one_sample_stays_in_that_sample() {
                 &Options { formulation: Formulation::Distal, parallelism: p },
             )
             .unwrap();
+            let o = Options { formulation: Formulation::Distal, parallelism: p };
+            let mut scalar = Outputs::zeros(case.n_samples, n);
+            jointload::inverse_dynamics_scalar_into(&bad.chain, &bad.inputs(), &o, scalar.as_mut()).unwrap();
+            let con = jointload::contributions(&bad.chain, &bad.inputs(), &o, None).unwrap();
+            let clean_con = jointload::contributions(&case.chain, &case.inputs(), &o, None).unwrap();
+            let per = n * con.sources.len();
+            for t in 0..case.n_samples {
+                let r = |c: &jointload::Contributions| c.joint_torque[t * per..(t + 1) * per].to_vec();
+                if t == s {
+                    assert!(r(&con).iter().all(|x| x.is_nan()), "contributions of sample {s} should be NaN");
+                    assert!(scalar.joint_force[2 * t * n..2 * (t + 1) * n].iter().all(|x| x.is_nan()));
+                } else {
+                    assert_eq!(r(&con), r(&clean_con), "contributions of sample {t} changed");
+                }
+            }
             for t in 0..case.n_samples {
                 let row = |o: &Outputs| o.joint_force[2 * t * n..2 * (t + 1) * n].to_vec();
                 if t == s {
-                    assert!(row(&out).iter().any(|x| x.is_nan()), "sample {s} should be NaN");
+                    // Every output of that sample is NaN (an infinity does not come out as ±∞).
+                    let every = [
+                        &out.joint_torque[t * n..(t + 1) * n],
+                        &out.joint_force[2 * t * n..2 * (t + 1) * n],
+                        &out.spanning_muscle_force[2 * t * n..2 * (t + 1) * n],
+                        &out.intersegmental_force[2 * t * n..2 * (t + 1) * n],
+                        &out.muscle_torque[t * n..(t + 1) * n],
+                        &out.residual_torque[t * n..(t + 1) * n],
+                        &out.force_residual[2 * t..2 * t + 2],
+                        &out.com_acceleration[2 * t * n..2 * (t + 1) * n],
+                    ];
+                    assert!(every.iter().all(|r| r.iter().all(|x| x.is_nan())), "sample {s} should be NaN: {every:?}");
                 } else {
                     assert_eq!(row(&out), row(&clean), "sample {t} changed");
                     assert_eq!(out.joint_torque[t * n..(t + 1) * n], clean.joint_torque[t * n..(t + 1) * n]);

@@ -147,6 +147,28 @@ impl<'a> Inputs<'a> {
         Ok(self.theta.len() / n)
     }
 
+    /// Whether every input value of sample `s` is finite (shapes must have been validated).
+    ///
+    /// A sample with a NaN or an infinity among its inputs gets NaN in every output: the
+    /// kernels compute it as usual and then overwrite its outputs, so a non-finite value
+    /// never leaks into other samples and never shows up as a misleading ±∞ or a finite
+    /// component next to a NaN one.
+    #[inline]
+    pub fn sample_is_finite(&self, chain: &Chain, s: usize) -> bool {
+        let n = chain.n_links();
+        let (m, c) = (chain.n_muscles(), chain.n_contacts());
+        let row = |v: &[f64], per: usize| v[s * per..(s + 1) * per].iter().all(|x| x.is_finite());
+        let opt = |v: Option<&[f64]>, per: usize| v.is_none_or(|v| row(v, per));
+        row(self.theta, n)
+            && row(self.theta_dot, n)
+            && row(self.theta_ddot, n)
+            && opt(self.muscle_forces, m)
+            && opt(self.contact_forces, 2 * c)
+            && opt(self.contact_points, 2 * c)
+            && opt(self.contact_moments, c)
+            && opt(self.base_acceleration, 2)
+    }
+
     /// Check every shape against the chain and every tension's sign; return `N`.
     pub fn validate(&self, chain: &Chain) -> Result<usize> {
         let n = chain.n_links();
@@ -270,6 +292,28 @@ impl Outputs {
 const CHUNK: usize = 512;
 
 impl OutputsMut<'_> {
+    /// Set every output of local sample `o` to NaN (see [`Inputs::sample_is_finite`]).
+    pub(crate) fn fill_nan(&mut self, o: usize, n: usize) {
+        let nan = f64::NAN;
+        for b in [&mut self.joint_torque, &mut self.muscle_torque, &mut self.residual_torque].into_iter().flatten() {
+            b[o * n..(o + 1) * n].fill(nan);
+        }
+        for b in [
+            &mut self.joint_force,
+            &mut self.spanning_muscle_force,
+            &mut self.intersegmental_force,
+            &mut self.com_acceleration,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            b[2 * o * n..2 * (o + 1) * n].fill(nan);
+        }
+        if let Some(b) = self.force_residual.as_deref_mut() {
+            b[2 * o..2 * o + 2].fill(nan);
+        }
+    }
+
     fn check(&self, big_n: usize, n: usize) -> Result<()> {
         let t = big_n * n;
         let items: [(&str, &Option<&mut [f64]>, usize, &str); 8] = [
@@ -355,6 +399,9 @@ pub(crate) fn thread_count(p: Parallelism) -> Result<usize> {
     }
 }
 
+/// How many thread pools of distinct sizes are kept alive between calls.
+const MAX_CACHED_POOLS: usize = 4;
+
 /// A shared pool of exactly `threads` threads.
 pub(crate) fn pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> {
     use std::collections::HashMap;
@@ -371,7 +418,11 @@ pub(crate) fn pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> 
         found: format!("{threads} ({e})"),
     })?;
     let p = Arc::new(p);
-    guard.insert(threads, p.clone());
+    // Pools are kept for reuse, a few sizes at most: a program that asks for many different
+    // thread counts gets a fresh pool (freed after the call) for the ones beyond.
+    if guard.len() < MAX_CACHED_POOLS {
+        guard.insert(threads, p.clone());
+    }
     Ok(p)
 }
 

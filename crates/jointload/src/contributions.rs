@@ -51,7 +51,8 @@
 //! every source of the links distal to the joint (weights, contacts, θ̈, θ̇²).
 //!
 //! The contributions of a joint add up to its total to rounding (the order of the additions
-//! differs from the engine's).
+//! differs from the engine's). A sample with a NaN or an infinity among its inputs has NaN in
+//! every entry.
 
 use nalgebra::Vector2;
 use rayon::prelude::*;
@@ -525,6 +526,12 @@ impl Kernel<'_> {
                 for (mi, m) in ch.muscles().iter().enumerate() {
                     t[jj * nm + mi] = if m.spans(k) { cross(sc.mf[mi].1 - sc.j[k], sc.mf[mi].0) } else { 0.0 };
                 }
+            }
+        }
+        // A sample with a non-finite input is NaN everywhere, structural zeros included.
+        if !inp.sample_is_finite(ch, s) {
+            for b in [tq, fc, mt].into_iter().flatten() {
+                b.fill(f64::NAN);
             }
         }
         err

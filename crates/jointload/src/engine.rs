@@ -116,6 +116,9 @@ impl<'c, 'i> Kernel<'c, 'i> {
                 }
             }
             self.write(sc, s - start, &mut out);
+            if !self.inputs.sample_is_finite(self.chain, s) {
+                out.fill_nan(s - start, self.chain.n_links());
+            }
         }
         match first_err {
             Some(e) => Err(e),

@@ -9,7 +9,8 @@
 //!
 //! Sines and cosines come from [`sin_cos`], a branch-free polynomial evaluation that
 //! vectorises (within about one unit in the last place of the C library's for
-//! |θ| < 8·10⁵ rad; beyond that, lanes fall back to the library). The kernel is compiled for
+//! |θ| < 8·10⁵ rad; beyond that, lanes fall back to the library). A sample with a non-finite
+//! input gets NaN in every output, as in the scalar kernel. The kernel is compiled for
 //! the baseline target and, on x86-64, also with AVX2 and with AVX-512 enabled; the widest the
 //! CPU supports is chosen at run time. No floating-point contraction happens in any variant,
 //! so all three give bit-identical results.
@@ -320,6 +321,11 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
                 first = Some(e);
             }
             self.write(sc, s0 - start, valid, &mut out);
+            for lane in 0..valid {
+                if !self.inputs.sample_is_finite(self.chain, s0 + lane) {
+                    out.fill_nan(s0 - start + lane, self.chain.n_links());
+                }
+            }
             s0 += LANES;
         }
         first.map_or(Ok(()), Err)
