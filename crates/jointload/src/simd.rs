@@ -210,6 +210,9 @@ pub struct BlockScratch {
     prefix: Vec<V>,
     fm: Vec<V>,
     tm: Vec<F>,
+    /// 0 in a lane whose inputs are all finite, NaN otherwise: the sum of `x − x` over
+    /// every input value read.
+    bad: F,
 }
 
 impl BlockScratch {
@@ -225,6 +228,7 @@ impl BlockScratch {
             prefix: vec![V::zero(); b],
             fm: vec![V::zero(); b],
             tm: vec![F::zero(); b],
+            bad: F::zero(),
         }
     }
 }
@@ -321,9 +325,11 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
                 first = Some(e);
             }
             self.write(sc, s0 - start, valid, &mut out);
-            for lane in 0..valid {
-                if !self.inputs.sample_is_finite(self.chain, s0 + lane) {
-                    out.fill_nan(s0 - start + lane, self.chain.n_links());
+            if sc.bad.0.iter().any(|b| b.is_nan()) {
+                for lane in 0..valid {
+                    if sc.bad.0[lane].is_nan() {
+                        out.fill_nan(s0 - start + lane, self.chain.n_links());
+                    }
                 }
             }
             s0 += LANES;
@@ -333,9 +339,12 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
 
     /// Gather `per` values of sample `s0 + l` starting at `offset` within its row, for each
     /// lane (partial blocks repeat their last sample).
+    /// …and add `x − x` to `bad` (0 for a finite value, NaN otherwise).
     #[inline(always)]
-    fn gather(v: &[f64], s0: usize, valid: usize, per: usize, offset: usize) -> F {
-        F(std::array::from_fn(|l| v[(s0 + l.min(valid - 1)) * per + offset]))
+    fn gather(bad: &mut F, v: &[f64], s0: usize, valid: usize, per: usize, offset: usize) -> F {
+        let x = F(std::array::from_fn(|l| v[(s0 + l.min(valid - 1)) * per + offset]));
+        *bad += x - x;
+        x
     }
 
     #[inline(always)]
@@ -354,23 +363,27 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
         let inp = &self.inputs;
         let n = ch.n_links();
         let (l, m, com, ic) = (ch.lengths(), ch.masses(), ch.coms(), ch.inertias());
+        let mut bad = F::zero();
         let mut g = V::splat(ch.gravity());
         if let Some(a) = inp.base_acceleration {
-            g = g.sub(V { x: Self::gather(a, s0, valid, 2, 0), y: Self::gather(a, s0, valid, 2, 1) });
+            g = g.sub(V {
+                x: Self::gather(&mut bad, a, s0, valid, 2, 0),
+                y: Self::gather(&mut bad, a, s0, valid, 2, 1),
+            });
         }
         sc.d[0] = g.scale1(-m[0]);
         sc.m_own[0] = F::zero();
         // Sines and cosines first, in a pass of their own: each is a long chain of dependent
         // operations, and independent links let the processor overlap them.
         for i in 1..=n {
-            let (sn, cs) = sin_cos(Self::gather(inp.theta, s0, valid, n, i - 1));
+            let (sn, cs) = sin_cos(Self::gather(&mut bad, inp.theta, s0, valid, n, i - 1));
             sc.u[i] = V { x: cs, y: sn };
         }
         let mut j = V::zero();
         let mut aj = V::zero();
         for i in 1..=n {
-            let w1 = Self::gather(inp.theta_ddot, s0, valid, n, i - 1);
-            let thd = Self::gather(inp.theta_dot, s0, valid, n, i - 1);
+            let w1 = Self::gather(&mut bad, inp.theta_ddot, s0, valid, n, i - 1);
+            let thd = Self::gather(&mut bad, inp.theta_dot, s0, valid, n, i - 1);
             let w2 = thd * thd;
             let u = sc.u[i];
             let w = u.perp();
@@ -386,26 +399,27 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
         }
         sc.j[n + 1] = j;
 
-        if inp.contact_forces.is_some() || inp.contact_moments.is_some() {
+        // Contact points are read whenever they are given, so that a non-finite one is seen.
+        if inp.contact_forces.is_some() || inp.contact_moments.is_some() || inp.contact_points.is_some() {
             let nc = ch.n_contacts();
             for c in 0..nc {
                 let b = ch.contact_bodies()[c];
                 let r = match inp.contact_forces {
                     Some(f) => V {
-                        x: Self::gather(f, s0, valid, 2 * nc, 2 * c),
-                        y: Self::gather(f, s0, valid, 2 * nc, 2 * c + 1),
+                        x: Self::gather(&mut bad, f, s0, valid, 2 * nc, 2 * c),
+                        y: Self::gather(&mut bad, f, s0, valid, 2 * nc, 2 * c + 1),
                     },
                     None => V::zero(),
                 };
                 let moment = match inp.contact_moments {
-                    Some(mm) => Self::gather(mm, s0, valid, nc, c),
+                    Some(mm) => Self::gather(&mut bad, mm, s0, valid, nc, c),
                     None => F::zero(),
                 };
                 let p = match inp.contact_points {
                     Some(p) => {
                         let q = V {
-                            x: Self::gather(p, s0, valid, 2 * nc, 2 * c),
-                            y: Self::gather(p, s0, valid, 2 * nc, 2 * c + 1),
+                            x: Self::gather(&mut bad, p, s0, valid, 2 * nc, 2 * c),
+                            y: Self::gather(&mut bad, p, s0, valid, 2 * nc, 2 * c + 1),
                         };
                         match inp.contact_point_frame {
                             PointFrame::Link => Self::world(sc, b, q),
@@ -429,7 +443,7 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
         if let Some(t) = inp.muscle_forces {
             let nm = ch.n_muscles();
             for (mi, mu) in ch.muscles().iter().enumerate() {
-                let tension = Self::gather(t, s0, valid, nm, mi);
+                let tension = Self::gather(&mut bad, t, s0, valid, nm, mi);
                 if tension.0.iter().all(|&x| x == 0.0) {
                     continue;
                 }
@@ -463,6 +477,7 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
                 }
             }
         }
+        sc.bad = bad;
         err
     }
 
