@@ -340,6 +340,7 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
     /// Gather `per` values of sample `s0 + l` starting at `offset` within its row, for each
     /// lane (partial blocks repeat their last sample).
     /// …and add `x − x` to `bad` (0 for a finite value, NaN otherwise).
+    #[allow(clippy::eq_op)] // x − x is the point: it is NaN exactly when x is not finite
     #[inline(always)]
     fn gather(bad: &mut F, v: &[f64], s0: usize, valid: usize, per: usize, offset: usize) -> F {
         let x = F(std::array::from_fn(|l| v[(s0 + l.min(valid - 1)) * per + offset]));
