@@ -535,28 +535,40 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
 fn put(sc: &BlockScratch, out: &mut OutputsMut<'_>, n: usize, o0: usize, valid: usize, k: usize, tau: F, phi0: V) {
     let fm = sc.fm[k];
     let tm = sc.tm[k];
-    for lane in 0..valid {
-        let t = (o0 + lane) * n + k - 1;
-        if let Some(b) = out.joint_torque.as_deref_mut() {
-            b[t] = tau.0[lane];
+    let at = |lane: usize| (o0 + lane) * n + k - 1;
+    if let Some(b) = out.joint_torque.as_deref_mut() {
+        for lane in 0..valid {
+            b[at(lane)] = tau.0[lane];
         }
-        if let Some(b) = out.muscle_torque.as_deref_mut() {
-            b[t] = tm.0[lane];
+    }
+    if let Some(b) = out.muscle_torque.as_deref_mut() {
+        for lane in 0..valid {
+            b[at(lane)] = tm.0[lane];
         }
-        if let Some(b) = out.residual_torque.as_deref_mut() {
-            b[t] = tau.0[lane] - tm.0[lane];
+    }
+    if let Some(b) = out.residual_torque.as_deref_mut() {
+        let r = tau - tm;
+        for lane in 0..valid {
+            b[at(lane)] = r.0[lane];
         }
-        if let Some(b) = out.joint_force.as_deref_mut() {
-            b[2 * t] = phi0.x.0[lane] + fm.x.0[lane];
-            b[2 * t + 1] = phi0.y.0[lane] + fm.y.0[lane];
+    }
+    if let Some(b) = out.joint_force.as_deref_mut() {
+        let f = phi0.add(fm);
+        for lane in 0..valid {
+            b[2 * at(lane)] = f.x.0[lane];
+            b[2 * at(lane) + 1] = f.y.0[lane];
         }
-        if let Some(b) = out.spanning_muscle_force.as_deref_mut() {
-            b[2 * t] = fm.x.0[lane];
-            b[2 * t + 1] = fm.y.0[lane];
+    }
+    if let Some(b) = out.spanning_muscle_force.as_deref_mut() {
+        for lane in 0..valid {
+            b[2 * at(lane)] = fm.x.0[lane];
+            b[2 * at(lane) + 1] = fm.y.0[lane];
         }
-        if let Some(b) = out.intersegmental_force.as_deref_mut() {
-            b[2 * t] = phi0.x.0[lane];
-            b[2 * t + 1] = phi0.y.0[lane];
+    }
+    if let Some(b) = out.intersegmental_force.as_deref_mut() {
+        for lane in 0..valid {
+            b[2 * at(lane)] = phi0.x.0[lane];
+            b[2 * at(lane) + 1] = phi0.y.0[lane];
         }
     }
 }
