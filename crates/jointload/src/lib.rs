@@ -62,7 +62,7 @@
 //! at a time (the scalar reference, [`inverse_dynamics_scalar_into`]). The [`paper`] module
 //! holds literal, per-sample transcriptions of the numbered equations with the paper's index
 //! ranges; it is slow (Θ(n³)) and serves as the reference the tests hold the engine to.
-//! [`contributions`] splits the loads by source; [`frames`] resolves joint forces into
+//! [`mod@contributions`] splits the loads by source; [`frames`] resolves joint forces into
 //! compression and shear.
 //!
 //! ## Example
