@@ -54,25 +54,12 @@
 //! differs from the engine's). A sample with a NaN or an infinity among its inputs has NaN in
 //! every entry.
 
-use nalgebra::Vector2;
 use rayon::prelude::*;
 
 use crate::batch::{Formulation, Inputs, Options, Parallelism, PointFrame};
-use crate::engine::COINCIDENT_TOLERANCE;
+use crate::engine::{cross, perp, V2, COINCIDENT_TOLERANCE};
 use crate::error::{Error, Result};
 use crate::model::Chain;
-
-type V2 = Vector2<f64>;
-
-#[inline(always)]
-fn cross(a: V2, b: V2) -> f64 {
-    a.x * b.y - a.y * b.x
-}
-
-#[inline(always)]
-fn perp(a: V2) -> V2 {
-    V2::new(-a.y, a.x)
-}
 
 /// One source of joint load.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -41,7 +41,7 @@ use crate::batch::{Formulation, Inputs, OutputsMut, PointFrame};
 use crate::error::{Error, Result};
 use crate::model::Chain;
 
-type V2 = Vector2<f64>;
+pub(crate) type V2 = Vector2<f64>;
 
 /// Muscles whose attachment points are closer than this (m) have no defined line of action.
 pub const COINCIDENT_TOLERANCE: f64 = 1e-12;
@@ -53,13 +53,13 @@ fn v(p: [f64; 2]) -> V2 {
 
 /// `(a × b) · k̂`.
 #[inline(always)]
-fn cross(a: V2, b: V2) -> f64 {
+pub(crate) fn cross(a: V2, b: V2) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
 /// `k̂ × a`.
 #[inline(always)]
-fn perp(a: V2) -> V2 {
+pub(crate) fn perp(a: V2) -> V2 {
     V2::new(-a.y, a.x)
 }
 
