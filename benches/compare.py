@@ -1,0 +1,909 @@
+#!/usr/bin/env python3
+"""Side-by-side benchmark of jointload against Pinocchio, MuJoCo, numpy and the memory floor.
+
+One process, the same chains and the same seeded states for every tool (SPEC §6, issue 5):
+
+1. Chains: serial planar chains of n links (fixed base, gravity (0, -9.81)), realistic
+   non-slender links (centre of mass off the link axis), built from a seed.
+2. Agreement first: on a subset of samples, jointload's joint_torque must equal Pinocchio's
+   ``rnea`` and MuJoCo's ``mj_inverse`` to ``--rtol`` (default 1e-9, relative to the largest
+   torque), its joint_force must equal Pinocchio's transmitted joint forces, and the numpy
+   implementation below must equal jointload (torques and forces).  Any disagreement aborts.
+3. Timing, ns per sample, best of ``--repeats``, rounds interleaved across tools so that slow
+   drifts of the machine hit every tool alike:
+
+   * ``jointload 1t`` / ``jointload 2t``: ``chain.inverse_dynamics(theta, theta_dot,
+     theta_ddot, threads=1|2)`` from C-ordered (N, n) float64 inputs, then reading
+     ``.joint_torque`` and ``.joint_force`` (totals only, no contributions);
+   * ``pin batched 1t``: ``pin.rneaInParallel(1, pool, q, v, a, tau)`` on (n × N)
+     column-major matrices (the transposes of C-ordered (N, n) arrays, so no copy), torques
+     only;
+   * ``pin rnea loop``: ``pin.rnea`` per sample in a Python loop (a subsample);
+   * ``mujoco loop``: ``mj_inverse`` per sample in a Python loop (a subsample);
+   * ``numpy``: the same O(n) sums vectorised over samples (``numpy_inverse_dynamics``);
+   * ``floor``: ``np.copyto(out, inp)`` of 3n doubles per sample into a preallocated,
+     already-touched buffer (3n doubles read, 3n written: the bytes the problem must move);
+   * ``floor+alloc`` (informative): ``inp.copy()``, the same copy into a freshly allocated
+     array, i.e. including the page faults every API that returns new arrays pays.
+
+Angles: jointload takes ABSOLUTE link angles theta_i (from the world X axis); Pinocchio and
+MuJoCo take relative joint angles q_k = theta_k - theta_(k-1) (theta_0 = 0), and likewise for
+the velocities and accelerations.
+
+Threads and pinning: unless ``--no-pin``, every single-thread timing (everything except
+``jointload 2t``) runs with the process's main thread pinned to CPU ``--cpu`` (default 0)
+with ``os.sched_setaffinity``, the same as ``taskset -c 0``; ``jointload 2t`` runs with the
+full affinity mask.  jointload's 2-thread pool is created by a warm-up call before any
+pinning, so its workers are never confined to one core.  Do not run two benchmarks at once.
+
+Sample counts: jointload and the floor use ``--samples`` (default 10^6) unless that would
+exceed ``--max-gb`` of arrays; the slower peers use fewer samples at large n (always far
+more than fits in cache for the batched tools); every count used is printed.
+
+Outputs: a markdown table on stdout and in ``benches/out/compare.md``; with ``--plot`` (and
+matplotlib installed) a log-log scaling plot in ``benches/out/scaling.png``.
+
+Run from the repository root, e.g.::
+
+    python benches/compare.py --quick          # N = 10^4, n in {3, 12}: a smoke run
+    python benches/compare.py --plot           # the full run (several minutes)
+
+Dependencies: ``benches/compare-requirements.txt`` (pin, mujoco, numpy, matplotlib) and
+jointload itself (``pip install .`` from the repository root builds the release wheel).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+GRAVITY = (0.0, -9.81)
+DEFAULT_NS = (2, 3, 6, 12, 24, 48, 96)
+QUICK_NS = (3, 12)
+HERE = Path(__file__).resolve().parent
+
+
+def die(msg: str) -> None:
+    print(f"\ncompare.py: ERROR: {msg}", file=sys.stderr)
+    sys.exit(1)
+
+
+# --------------------------------------------------------------------------------------
+# Model and states
+# --------------------------------------------------------------------------------------
+
+
+@dataclass
+class ChainParams:
+    """Link parameters of one planar chain (arrays of length n)."""
+
+    length: np.ndarray
+    mass: np.ndarray
+    com_x: np.ndarray  # centre of mass in the link frame (x along the link)
+    com_y: np.ndarray  # off-axis component: non-slender links
+    inertia: np.ndarray  # about the centre of mass
+
+    @property
+    def n(self) -> int:
+        return len(self.length)
+
+
+def make_chain(n: int, seed: int) -> ChainParams:
+    rng = np.random.default_rng([seed, n, 1])
+    length = rng.uniform(0.2, 0.5, n)
+    mass = rng.uniform(0.5, 5.0, n)
+    com_x = rng.uniform(0.3, 0.6, n) * length
+    com_y = rng.uniform(-0.15, 0.15, n) * length
+    inertia = mass * length**2 * rng.uniform(0.02, 0.12, n)
+    return ChainParams(length, mass, com_x, com_y, inertia)
+
+
+def make_states(n: int, n_samples: int, seed: int) -> np.ndarray:
+    """(3, N, n) float64: absolute theta, theta_dot, theta_ddot; each X[j] is C-ordered (N, n)."""
+    rng = np.random.default_rng([seed, n, 2])
+    x = np.empty((3, n_samples, n))
+    x[0] = rng.uniform(-math.pi, math.pi, (n_samples, n))
+    rng.standard_normal(out=x[1])
+    x[1] *= 3.0  # rad/s
+    rng.standard_normal(out=x[2])
+    x[2] *= 20.0  # rad/s^2
+    return x
+
+
+def to_relative(a: np.ndarray) -> np.ndarray:
+    """Absolute link quantities (N, n) -> relative joint quantities q_k = a_k - a_(k-1)."""
+    q = np.empty_like(a)
+    q[:, 0] = a[:, 0]
+    np.subtract(a[:, 1:], a[:, :-1], out=q[:, 1:])
+    return q
+
+
+# --------------------------------------------------------------------------------------
+# The tools
+# --------------------------------------------------------------------------------------
+
+
+def jointload_chain(jl, p: ChainParams):
+    links = [
+        jl.Link(f"l{i + 1}", length=float(p.length[i]), mass=float(p.mass[i]),
+                com=(float(p.com_x[i]), float(p.com_y[i])), inertia=float(p.inertia[i]))
+        for i in range(p.n)
+    ]
+    return jl.Chain(links=links, gravity=GRAVITY)
+
+
+def pinocchio_model(pin, p: ChainParams):
+    """Revolute-Z chain: joint k at (l_(k-1), 0, 0) in joint k-1's frame."""
+    model = pin.Model()
+    model.gravity = pin.Motion(np.array([GRAVITY[0], GRAVITY[1], 0.0]), np.zeros(3))
+    parent = 0
+    for i in range(p.n):
+        offset = np.array([p.length[i - 1] if i > 0 else 0.0, 0.0, 0.0])
+        placement = pin.SE3(np.eye(3), offset)
+        jid = model.addJoint(parent, pin.JointModelRZ(), placement, f"j{i + 1}")
+        inertia = pin.Inertia(float(p.mass[i]), np.array([p.com_x[i], p.com_y[i], 0.0]),
+                              np.diag([p.inertia[i]] * 3))
+        model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
+        parent = jid
+    return model
+
+
+def mujoco_xml(p: ChainParams) -> str:
+    """Planar chain in the x-y plane, hinges about z, gravity along -y, nothing else."""
+    lines = [
+        '<mujoco model="planar_chain">',
+        '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
+        f'  <option gravity="{GRAVITY[0]} {GRAVITY[1]} 0">',
+        '    <flag contact="disable" constraint="disable" equality="disable" limit="disable"'
+        ' frictionloss="disable" spring="disable" damper="disable" actuation="disable" sensor="disable"/>',
+        '  </option>',
+        '  <default><joint type="hinge" axis="0 0 1" damping="0" armature="0" stiffness="0"'
+        ' frictionloss="0" limited="false"/></default>',
+        '  <worldbody>',
+    ]
+    indent = "    "
+    def num(v) -> str:  # shortest round-trip decimal of a float64
+        return repr(float(v))
+
+    for i in range(p.n):
+        x = p.length[i - 1] if i > 0 else 0.0
+        ic = num(p.inertia[i])
+        lines.append(f'{indent}<body name="b{i + 1}" pos="{num(x)} 0 0">')
+        lines.append(f'{indent}  <joint name="j{i + 1}"/>')
+        # diaginertia a, b must satisfy the triangle inequality with I_C: use a = b = I_C.
+        lines.append(f'{indent}  <inertial pos="{num(p.com_x[i])} {num(p.com_y[i])} 0" '
+                     f'mass="{num(p.mass[i])}" diaginertia="{ic} {ic} {ic}"/>')
+        indent += "  "
+    for i in range(p.n):
+        indent = indent[:-2]
+        lines.append(f"{indent}</body>")
+    lines += ["  </worldbody>", "</mujoco>"]
+    return "\n".join(lines)
+
+
+def numpy_inverse_dynamics(p: ChainParams, theta, theta_dot, theta_ddot, g=GRAVITY):
+    """The O(n) sums of NOTES.md ("Cost"), vectorised over samples with numpy.
+
+    Fixed base, no muscles or contacts.  Inputs C-ordered (N, n) absolute angles; returns
+    (joint_torque (N, n), joint_force (N, n, 2)) as views of (n, N) / (n, 2, N) work arrays.
+
+    Forward over links: u_i = (cos θ_i, sin θ_i), r_i = x_i u_i + y_i w_i,
+    a_Ci = a_Ji + θ̈_i k×r_i − θ̇_i² r_i, a_J(i+1) = a_Ji + l_i (θ̈_i w_i − θ̇_i² u_i),
+    D_i = m_i a_Ci − m_i g.  Backward: S_k = Σ_{i≥k} D_i, Φ_(k−1,k) = −S_k,
+    τ_k = τ_(k+1) + I_Ci θ̈_k + r_k × D_k + l_k u_k × S_(k+1).
+    """
+    n = p.n
+    big_n = theta.shape[0]
+    # Per-link rows must be contiguous for numpy to be fast: transpose once. (Copies: th
+    # and wd are overwritten below, and for n = 1 the transpose is already contiguous.)
+    th = theta.T.copy(order="C")
+    wd = theta_dot.T.copy(order="C")
+    wdd = np.ascontiguousarray(theta_ddot.T)
+    c = np.cos(th)
+    s = np.sin(th, out=th)  # th is not needed any more
+    w2 = np.multiply(wd, wd, out=wd)
+    dx = np.empty((n, big_n))
+    dy = np.empty((n, big_n))
+    tau = np.empty((n, big_n))
+    force = np.empty((n, 2, big_n))
+    ajx = np.zeros(big_n)
+    ajy = np.zeros(big_n)
+    rx = np.empty(big_n)
+    ry = np.empty(big_n)
+    t1 = np.empty(big_n)
+    gx, gy = g
+    for i in range(n):
+        ci, si, ai, vi = c[i], s[i], wdd[i], w2[i]
+        x, y, m, l = p.com_x[i], p.com_y[i], p.mass[i], p.length[i]
+        # r = x u + y w, w = (-s, c)
+        np.multiply(ci, x, out=rx)
+        rx -= y * si
+        np.multiply(si, x, out=ry)
+        ry += y * ci
+        # a_C = a_J + θ̈ (-ry, rx) - θ̇² (rx, ry);  D = m (a_C - g)
+        dxi, dyi = dx[i], dy[i]
+        np.multiply(ai, ry, out=dxi)
+        np.subtract(ajx, dxi, out=dxi)
+        np.multiply(vi, rx, out=t1)
+        dxi -= t1
+        dxi -= gx
+        dxi *= m
+        np.multiply(ai, rx, out=dyi)
+        dyi += ajy
+        np.multiply(vi, ry, out=t1)
+        dyi -= t1
+        dyi -= gy
+        dyi *= m
+        # local moment: I θ̈ + r × D
+        ti = tau[i]
+        np.multiply(ai, p.inertia[i], out=ti)
+        np.multiply(rx, dyi, out=t1)
+        ti += t1
+        np.multiply(ry, dxi, out=t1)
+        ti -= t1
+        if i + 1 < n:
+            # a_J(i+1) = a_J + l (θ̈ (-s, c) - θ̇² (c, s))
+            np.multiply(ai, si, out=t1)
+            t1 += vi * ci
+            t1 *= l
+            ajx -= t1
+            np.multiply(ai, ci, out=t1)
+            t1 -= vi * si
+            t1 *= l
+            ajy += t1
+    sx = np.zeros(big_n)
+    sy = np.zeros(big_n)
+    for k in range(n - 1, -1, -1):
+        tk = tau[k]
+        if k + 1 < n:
+            # + l_k u_k × S_(k+1) + τ_(k+1)
+            np.multiply(c[k], sy, out=t1)
+            t1 -= s[k] * sx
+            t1 *= p.length[k]
+            tk += t1
+            tk += tau[k + 1]
+        sx += dx[k]
+        sy += dy[k]
+        np.negative(sx, out=force[k, 0])
+        np.negative(sy, out=force[k, 1])
+    return tau.T, force.transpose(2, 0, 1)
+
+
+# --------------------------------------------------------------------------------------
+# Machine, versions, pinning
+# --------------------------------------------------------------------------------------
+
+
+def cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def cache_sizes() -> str:
+    base = Path("/sys/devices/system/cpu/cpu0/cache")
+    out = []
+    for idx in sorted(base.glob("index*")):
+        try:
+            level = (idx / "level").read_text().strip()
+            kind = (idx / "type").read_text().strip()
+            size = (idx / "size").read_text().strip()
+        except OSError:
+            continue
+        tag = {"Data": "d", "Instruction": "i", "Unified": ""}.get(kind, kind)
+        out.append(f"L{level}{tag} {size}")
+    return ", ".join(out)
+
+
+def mem_total_gib() -> float:
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemTotal"):
+                    return int(line.split()[1]) / 2**20
+    except OSError:
+        pass
+    return float("nan")
+
+
+def simd_flags() -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("flags"):
+                    flags = set(line.split(":", 1)[1].split())
+                    return " ".join(x for x in ("sse4_2", "avx", "avx2", "fma", "avx512f") if x in flags)
+    except OSError:
+        pass
+    return "?"
+
+
+def cpu_busy(seconds: float = 1.0) -> float:
+    """Fraction of all CPUs busy (any process, including this one) over `seconds`."""
+    def read():
+        with open("/proc/stat") as f:
+            v = [int(t) for t in f.readline().split()[1:]]
+        return v[3] + v[4], sum(v)  # idle + iowait, total
+    try:
+        i0, t0 = read()
+        time.sleep(seconds)
+        i1, t1 = read()
+        return 1.0 - (i1 - i0) / max(1, t1 - t0)
+    except (OSError, ValueError, IndexError):
+        return float("nan")
+
+
+class OtherLoad:
+    """Share of all CPUs used by *other* processes between start() and stop() (/proc/stat)."""
+
+    def __init__(self):
+        try:
+            self.tck = os.sysconf("SC_CLK_TCK")
+        except (ValueError, OSError, AttributeError):
+            self.tck = 100
+
+    def _read(self):
+        with open("/proc/stat") as f:
+            v = [int(t) for t in f.readline().split()[1:]]
+        t = os.times()
+        return sum(v) - v[3] - v[4], sum(v), (t.user + t.system) * self.tck
+
+    def start(self) -> None:
+        try:
+            self.s0 = self._read()
+        except (OSError, ValueError, IndexError):
+            self.s0 = None
+
+    def stop(self) -> float:
+        if self.s0 is None:
+            return float("nan")
+        b1, t1, o1 = self._read()
+        b0, t0, o0 = self.s0
+        return max(0.0, ((b1 - b0) - (o1 - o0)) / max(1, t1 - t0))
+
+
+def git_head() -> str:
+    try:
+        return subprocess.run(["git", "-C", str(HERE.parent), "describe", "--always", "--dirty"],
+                              capture_output=True, text=True, timeout=10).stdout.strip() or "?"
+    except (OSError, subprocess.SubprocessError):
+        return "?"
+
+
+class Affinity:
+    """Pin the calling thread for single-thread timings (like `taskset -c CPU`)."""
+
+    def __init__(self, cpu: int | None):
+        self.ok = hasattr(os, "sched_setaffinity") and cpu is not None
+        self.full = os.sched_getaffinity(0) if self.ok else None
+        self.cpu = cpu
+        if self.ok and cpu not in self.full:
+            die(f"--cpu {cpu} is not in this process's affinity mask {sorted(self.full)}")
+
+    def single(self) -> None:
+        if self.ok:
+            os.sched_setaffinity(0, {self.cpu})
+
+    def all(self) -> None:
+        if self.ok:
+            os.sched_setaffinity(0, self.full)
+
+
+# --------------------------------------------------------------------------------------
+# Timing
+# --------------------------------------------------------------------------------------
+
+
+@dataclass
+class Timer:
+    name: str
+    fn: Callable[[], object]
+    samples: int
+    repeats: int
+    threads: int = 1
+    best_ns: float = math.inf
+    times: list = field(default_factory=list)
+
+    @property
+    def ns_per_sample(self) -> float:
+        return self.best_ns / self.samples
+
+
+def run_timers(timers: list[Timer], aff: Affinity) -> None:
+    """Best of repeats; rounds interleave the tools. The result is freed outside the clock."""
+    rounds = max(t.repeats for t in timers)
+    for r in range(rounds):
+        for t in timers:
+            if r >= t.repeats:
+                continue
+            if t.threads == 1:
+                aff.single()
+            else:
+                aff.all()
+            gc.collect()
+            t0 = time.perf_counter_ns()
+            keep = t.fn()
+            t1 = time.perf_counter_ns()
+            del keep
+            t.times.append(t1 - t0)
+            t.best_ns = min(t.best_ns, t1 - t0)
+    aff.all()
+
+
+def per_call_us(fn: Callable[[], object], calls: int) -> tuple[float, float]:
+    """(min, median) µs per call over batches of calls."""
+    per = []
+    batch = max(1, calls // 20)
+    for _ in range(20):
+        t0 = time.perf_counter_ns()
+        for _ in range(batch):
+            fn()
+        per.append((time.perf_counter_ns() - t0) / batch / 1e3)
+    per.sort()
+    return per[0], per[len(per) // 2]
+
+
+# --------------------------------------------------------------------------------------
+# Main
+# --------------------------------------------------------------------------------------
+
+
+def parse_args() -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--n", type=int, nargs="+", default=None,
+                    help=f"numbers of links (default {' '.join(map(str, DEFAULT_NS))})")
+    ap.add_argument("--samples", type=int, default=None, help="samples N (default 10^6; --quick 10^4)")
+    ap.add_argument("--quick", action="store_true", help="N = 10^4 and n in {3, 12}: a smoke run")
+    ap.add_argument("--repeats", type=int, default=5, help="repeats of the fast tools (best of); slow ones use min(3, this)")
+    ap.add_argument("--check", type=int, default=256, help="samples of the agreement check")
+    ap.add_argument("--rtol", type=float, default=1e-9, help="agreement tolerance, relative to the largest value")
+    ap.add_argument("--loop-samples", type=int, default=20000, help="samples of the Python-loop tools (pin.rnea, mj_inverse)")
+    ap.add_argument("--max-gb", type=float, default=16.0, help="cap on the arrays of one n (inputs + jointload outputs), GB")
+    ap.add_argument("--seed", type=int, default=20210726)
+    ap.add_argument("--cpu", type=int, default=0, help="CPU to pin single-thread timings to (default 0)")
+    ap.add_argument("--no-pin", action="store_true", help="do not pin single-thread timings")
+    ap.add_argument("--skip", nargs="*", default=[], choices=["pinocchio", "mujoco", "numpy", "jointload"],
+                    help="tools to leave out")
+    ap.add_argument("--plot", action="store_true", help="write benches/out/scaling.png (needs matplotlib)")
+    ap.add_argument("--out", type=Path, default=HERE / "out", help="output directory (default benches/out)")
+    args = ap.parse_args()
+    if args.samples is None:
+        args.samples = 10_000 if args.quick else 1_000_000
+    if args.n is None:
+        args.n = list(QUICK_NS if args.quick else DEFAULT_NS)
+    if min(args.n) < 1 or args.samples < 1:
+        ap.error("--n and --samples must be positive")
+    return args
+
+
+def fmt_ns(x: float | None) -> str:
+    if x is None or not math.isfinite(x):
+        return "—"
+    if x >= 1e4:
+        return f"{x:,.0f}"
+    if x >= 100:
+        return f"{x:.0f}"
+    if x >= 10:
+        return f"{x:.1f}"
+    return f"{x:.2f}"
+
+
+def fmt_ratio(a: float | None, b: float | None) -> str:
+    if a is None or b is None or not (math.isfinite(a) and math.isfinite(b)) or b == 0:
+        return "—"
+    r = a / b
+    return f"{r:.0f}×" if r >= 100 else f"{r:.1f}×" if r >= 10 else f"{r:.2f}×"
+
+
+def rel_err(a: np.ndarray, b: np.ndarray) -> float:
+    scale = float(np.max(np.abs(b)))
+    return float(np.max(np.abs(a - b))) / (scale if scale > 0 else 1.0)
+
+
+def main() -> None:
+    args = parse_args()
+    cmdline = "python " + " ".join([os.path.relpath(__file__, Path.cwd())] + sys.argv[1:])
+
+    # ---- imports: jointload is required, the peers are optional (reported as missing) ----
+    skip = set(args.skip)
+    try:
+        import jointload as jl
+    except ImportError as e:
+        die(f"cannot import jointload ({e}); from the repository root run `pip install .`")
+    pin = mujoco = None
+    notes: list[str] = []
+    if "pinocchio" not in skip:
+        try:
+            import pinocchio as pin
+        except ImportError as e:
+            notes.append(f"Pinocchio not installed ({e}): left out.")
+    if "mujoco" not in skip:
+        try:
+            import mujoco
+        except ImportError as e:
+            notes.append(f"MuJoCo not installed ({e}): left out.")
+    have_batched = pin is not None and hasattr(pin, "rneaInParallel") and hasattr(pin, "ModelPool")
+    if pin is not None and not have_batched:
+        notes.append("This Pinocchio has no rneaInParallel/ModelPool (built without OpenMP?): "
+                     "only pin.rnea in a Python loop is reported.")
+    use_numpy = "numpy" not in skip
+
+    aff = Affinity(None if args.no_pin else args.cpu)
+    n_cpus = os.cpu_count()
+    mask = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
+    machine = [
+        f"CPU: {cpu_model()} ({n_cpus} logical CPUs, affinity {mask}; {simd_flags()}; {cache_sizes()})",
+        f"Memory: {mem_total_gib():.1f} GiB; {platform.system()} {platform.release()}",
+        f"Python {platform.python_version()}, numpy {np.__version__}, jointload {jl.__version__} "
+        f"(git {git_head()}, {Path(jl.__file__).parent})"
+        + (f", Pinocchio {pin.__version__}" if pin is not None else "")
+        + (f", MuJoCo {mujoco.__version__}" if mujoco is not None else ""),
+        f"Pinning: {'single-thread timings on CPU %d (sched_setaffinity, as taskset -c %d)' % (args.cpu, args.cpu) if aff.ok else 'none'}; "
+        f"best of {args.repeats} (slow tools: best of {min(3, args.repeats)}), rounds interleaved",
+    ]
+    busy = cpu_busy()
+    machine.append(f"Load before the run: {busy:.0%} of all CPUs busy (over 1 s)")
+    print("# jointload vs peers —", cmdline)
+    for m in machine:
+        print(m)
+    if busy > 0.1:
+        print(f"WARNING: the machine is {busy:.0%} busy before the run: timings will be disturbed")
+    for m in notes:
+        print("NOTE:", m)
+    sys.stdout.flush()
+
+    # jointload's 2-thread pool is created on first use and its workers inherit the caller's
+    # affinity then: create it now, unpinned.
+    warm = jointload_chain(jl, make_chain(2, args.seed))
+    z = np.zeros((64, 2))
+    warm.inverse_dynamics(z, z, z, threads=2)
+    warm.inverse_dynamics(z, z, z, threads=1)
+
+    rows = []
+    overheads = {}
+    for n in args.n:
+        p = make_chain(n, args.seed)
+        # bytes per sample: 3n inputs + jointload's outputs (it returns all 8 output arrays,
+        # 11n + 2 doubles, and keeps a copy of theta: n doubles) + the floor's copy (3n).
+        per_sample_bytes = 8 * (3 * n + 12 * n + 2 + 3 * n)
+        big_n = int(min(args.samples, args.max_gb * 1e9 // per_sample_bytes))
+        big_n = max(big_n, min(args.samples, 1000))
+        # slower peers: fewer samples at large n, still far beyond cache for the batched ones
+        n_numpy = int(min(big_n, max(100_000, 24_000_000 // n)))
+        n_pinb = int(min(big_n, max(50_000, 12_000_000 // n)))
+        n_loop = int(min(big_n, args.loop_samples))
+        print(f"\n## n = {n}: N = {big_n:,} (numpy {n_numpy:,}, pin batched {n_pinb:,}, loops {n_loop:,})")
+        sys.stdout.flush()
+
+        t0 = time.perf_counter()
+        x = make_states(n, big_n, args.seed)
+        theta, theta_dot, theta_ddot = x[0], x[1], x[2]
+        chain = jointload_chain(jl, p)
+        sub = slice(0, min(args.check, big_n))
+
+        # ---------------- agreement first ----------------
+        ref = chain.inverse_dynamics(theta[sub], theta_dot[sub], theta_ddot[sub], threads=1)
+        tau_jl, phi_jl = np.asarray(ref.joint_torque), np.asarray(ref.joint_force)
+        checks = []
+        ref2 = chain.inverse_dynamics(theta[sub], theta_dot[sub], theta_ddot[sub], threads=2)
+        if not (np.array_equal(ref2.joint_torque, tau_jl) and np.array_equal(ref2.joint_force, phi_jl)):
+            die(f"n={n}: jointload threads=2 differs from threads=1")
+        if use_numpy:
+            tau_np, phi_np = numpy_inverse_dynamics(p, theta[sub], theta_dot[sub], theta_ddot[sub])
+            e1, e2 = rel_err(tau_np, tau_jl), rel_err(phi_np, phi_jl)
+            checks.append(f"numpy τ {e1:.1e}, Φ {e2:.1e}")
+            if e1 > args.rtol or e2 > args.rtol:
+                die(f"n={n}: numpy implementation and jointload disagree: torque {e1:.2e}, force {e2:.2e} "
+                    f"(relative to the largest value; tolerance {args.rtol:g})")
+        q_all = v_all = a_all = None
+        if pin is not None or mujoco is not None:
+            m_rel = max(n_loop, n_pinb if have_batched else 0, sub.stop)
+            q_all, v_all, a_all = (to_relative(x[j, :m_rel]) for j in range(3))
+        if pin is not None:
+            model = pinocchio_model(pin, p)
+            data = model.createData()
+            tau_pin = np.empty_like(tau_jl)
+            phi_pin = np.empty_like(phi_jl)
+            for s in range(sub.stop):
+                tau_pin[s] = pin.rnea(model, data, q_all[s], v_all[s], a_all[s])
+                pin.forwardKinematics(model, data, q_all[s])  # rnea leaves data.oMi stale
+                for k in range(n):
+                    # data.f[k+1]: force of link k-1 on the subtree k.. (local frame); Φ = -that
+                    phi_pin[s, k] = -(data.oMi[k + 1].rotation @ data.f[k + 1].linear)[:2]
+            e1, e2 = rel_err(tau_jl, tau_pin), rel_err(phi_jl, phi_pin)
+            checks.append(f"pin.rnea τ {e1:.1e}, Φ {e2:.1e}")
+            if e1 > args.rtol or e2 > args.rtol:
+                die(f"n={n}: jointload and Pinocchio rnea disagree: torque {e1:.2e}, joint force {e2:.2e} "
+                    f"(relative; tolerance {args.rtol:g}). First sample: jointload {tau_jl[0]}, Pinocchio {tau_pin[0]}")
+            if have_batched:
+                pool = pin.ModelPool(model, 1)
+                m_chk = sub.stop
+                tau_b = np.empty((m_chk, n)).T  # (n × N) column-major, like q_all[:m].T
+                pin.rneaInParallel(1, pool, q_all[:m_chk].T, v_all[:m_chk].T, a_all[:m_chk].T, tau_b)
+                e3 = rel_err(tau_b.T, tau_pin)
+                checks.append(f"rneaInParallel vs rnea {e3:.1e}")
+                if e3 > 1e-12:
+                    die(f"n={n}: rneaInParallel (in-place output) differs from rnea by {e3:.2e}: "
+                        "the output matrix was probably not written in place")
+        if mujoco is not None:
+            mj_model = mujoco.MjModel.from_xml_string(mujoco_xml(p))
+            mj_data = mujoco.MjData(mj_model)
+            if mj_model.nv != n:
+                die(f"n={n}: MuJoCo model has nv={mj_model.nv}")
+            tau_mj = np.empty_like(tau_jl)
+            for s in range(sub.stop):
+                mj_data.qpos[:] = q_all[s]
+                mj_data.qvel[:] = v_all[s]
+                mj_data.qacc[:] = a_all[s]
+                mujoco.mj_inverse(mj_model, mj_data)
+                tau_mj[s] = mj_data.qfrc_inverse
+            e1 = rel_err(tau_jl, tau_mj)
+            checks.append(f"mj_inverse τ {e1:.1e}")
+            if e1 > args.rtol:
+                die(f"n={n}: jointload and MuJoCo mj_inverse disagree: torque {e1:.2e} (relative; tolerance "
+                    f"{args.rtol:g}). First sample: jointload {tau_jl[0]}, MuJoCo {tau_mj[0]}")
+        print(f"agreement on {sub.stop} samples (max |Δ| / max |ref|): " + "; ".join(checks))
+        del ref, ref2
+
+        # ---------------- timers ----------------
+        timers: list[Timer] = []
+        fast, slow = args.repeats, min(3, args.repeats)
+
+        def jl_call(threads: int, th=theta, td=theta_dot, tdd=theta_ddot):
+            def f():
+                r = chain.inverse_dynamics(th, td, tdd, threads=threads)
+                return r, r.joint_torque, r.joint_force
+            return f
+
+        timers.append(Timer("jointload 1t", jl_call(1), big_n, fast, 1))
+        timers.append(Timer("jointload 2t", jl_call(2), big_n, fast, 2))
+        floor_out = np.empty_like(x)
+        np.copyto(floor_out, x)  # touch every page once
+        timers.append(Timer("floor", lambda out=floor_out, src=x: np.copyto(out, src), big_n, fast, 1))
+        timers.append(Timer("floor+alloc", lambda src=x: src.copy(), big_n, fast, 1))
+        if use_numpy:
+            xs = x[:, :n_numpy]
+            timers.append(Timer("numpy", lambda: numpy_inverse_dynamics(p, xs[0], xs[1], xs[2]), n_numpy, slow, 1))
+        if pin is not None:
+            if have_batched:
+                qb, vb, ab = q_all[:n_pinb].T, v_all[:n_pinb].T, a_all[:n_pinb].T
+                tau_out = np.empty((n_pinb, n)).T
+                tau_out[...] = 0.0
+                timers.append(Timer("pin batched 1t", lambda: pin.rneaInParallel(1, pool, qb, vb, ab, tau_out),
+                                    n_pinb, slow, 1))
+            ql, vl, al = q_all[:n_loop], v_all[:n_loop], a_all[:n_loop]
+            out_l = np.empty((n_loop, n))
+
+            def pin_loop():
+                rnea = pin.rnea
+                for s in range(n_loop):
+                    out_l[s] = rnea(model, data, ql[s], vl[s], al[s])
+            timers.append(Timer("pin rnea loop", pin_loop, n_loop, slow, 1))
+        if mujoco is not None:
+            ql, vl, al = q_all[:n_loop], v_all[:n_loop], a_all[:n_loop]
+            out_m = np.empty((n_loop, n))
+
+            def mj_loop():
+                inv = mujoco.mj_inverse
+                d = mj_data
+                qpos, qvel, qacc, qfrc = d.qpos, d.qvel, d.qacc, d.qfrc_inverse
+                for s in range(n_loop):
+                    qpos[:] = ql[s]
+                    qvel[:] = vl[s]
+                    qacc[:] = al[s]
+                    inv(mj_model, d)
+                    out_m[s] = qfrc
+            timers.append(Timer("mujoco loop", mj_loop, n_loop, slow, 1))
+
+        checksum = float(x.sum())
+        others = OtherLoad()
+        others.start()
+        run_timers(timers, aff)
+        other_load = others.stop()
+        if other_load > 0.05:
+            print(f"WARNING: other processes used {other_load:.0%} of the CPUs during the timings of n = {n}")
+        if float(x.sum()) != checksum:
+            die(f"n={n}: a tool modified its input arrays during the timings")
+        res = {t.name: t.ns_per_sample for t in timers}
+        counts = {t.name: t.samples for t in timers}
+
+        # the big outputs must also agree (numpy vs jointload over the whole numpy batch)
+        if use_numpy:
+            r = chain.inverse_dynamics(xs[0], xs[1], xs[2], threads=2)
+            tn, fn_ = numpy_inverse_dynamics(p, xs[0], xs[1], xs[2])
+            e1, e2 = rel_err(tn, r.joint_torque), rel_err(fn_, r.joint_force)
+            if e1 > args.rtol or e2 > args.rtol:
+                die(f"n={n}: numpy and jointload disagree on the timed batch: {e1:.2e}, {e2:.2e}")
+            del r, tn, fn_
+
+        # per-call overhead: one sample (batch shape ()) and (1, n)
+        one = (theta[0].copy(), theta_dot[0].copy(), theta_ddot[0].copy())
+        aff.single()
+        oh = {}
+        oh["jl ()"] = per_call_us(lambda: chain.inverse_dynamics(*one, threads=1), 20000)
+        one2 = tuple(a[None, :] for a in one)
+        oh["jl (1,n)"] = per_call_us(lambda: chain.inverse_dynamics(*one2, threads=1), 20000)
+        oh["jl (1,n) t=None"] = per_call_us(lambda: chain.inverse_dynamics(*one2), 5000)
+        if pin is not None:
+            q0, v0, a0 = q_all[0].copy(), v_all[0].copy(), a_all[0].copy()
+            oh["pin.rnea"] = per_call_us(lambda: pin.rnea(model, data, q0, v0, a0), 20000)
+        if mujoco is not None:
+            oh["mj_inverse"] = per_call_us(lambda: mujoco.mj_inverse(mj_model, mj_data), 20000)
+        aff.all()
+        overheads[n] = oh
+
+        rows.append({"n": n, "N": big_n, "res": res, "counts": counts, "others": other_load})
+        line = ", ".join(f"{k} {fmt_ns(v)}" for k, v in res.items())
+        print(f"ns/sample: {line}")
+        print("per call (µs, min/median): " + ", ".join(f"{k} {a:.2f}/{b:.2f}" for k, (a, b) in oh.items()))
+        print(f"(n = {n} took {time.perf_counter() - t0:.0f} s)")
+        sys.stdout.flush()
+        del x, theta, theta_dot, theta_ddot, floor_out, timers, q_all, v_all, a_all
+        gc.collect()
+
+    # ---------------- report ----------------
+    busy_after = cpu_busy()
+    machine.append(f"Load after the run: {busy_after:.0%} of all CPUs busy (over 1 s)")
+    cols = ["jointload 1t", "jointload 2t", "pin batched 1t", "pin rnea loop", "mujoco loop", "numpy",
+            "floor", "floor+alloc"]
+    cols = [c for c in cols if any(c in r["res"] for r in rows)]
+    header = ["n", "N"] + [f"{c}" for c in cols] + [
+        "pin batched / jl 1t", "numpy / jl 1t", "jl 1t / floor", "jl 1t / jl 2t", "others' load"]
+    out = []
+    out.append("| " + " | ".join(header) + " |")
+    out.append("|" + "|".join("---:" for _ in header) + "|")
+    for r in rows:
+        g = r["res"].get
+        cells = [str(r["n"]), f"{r['N']:,}"] + [fmt_ns(g(c)) for c in cols] + [
+            fmt_ratio(g("pin batched 1t"), g("jointload 1t")),
+            fmt_ratio(g("numpy"), g("jointload 1t")),
+            fmt_ratio(g("jointload 1t"), g("floor")),
+            fmt_ratio(g("jointload 1t"), g("jointload 2t")),
+            f"{r['others']:.0%}",
+        ]
+        out.append("| " + " | ".join(cells) + " |")
+    table = "\n".join(out)
+
+    counts = ["| n | " + " | ".join(cols) + " |", "|" + "|".join("---:" for _ in range(len(cols) + 1)) + "|"]
+    for r in rows:
+        counts.append(f"| {r['n']} | " + " | ".join(f"{r['counts'].get(c, 0):,}" for c in cols) + " |")
+    counts_table = "\n".join(counts)
+
+    oh_keys = list(dict.fromkeys(k for o in overheads.values() for k in o))
+    oh_rows = ["| n | " + " | ".join(oh_keys) + " |", "|" + "|".join("---:" for _ in range(len(oh_keys) + 1)) + "|"]
+    for n, o in overheads.items():
+        oh_rows.append(f"| {n} | " + " | ".join(f"{o[k][0]:.2f}" if k in o else "—" for k in oh_keys) + " |")
+    oh_table = "\n".join(oh_rows)
+
+    # ---------------- SPEC §6 verdicts ----------------
+    verdict = []
+    by_n = {r["n"]: r["res"] for r in rows}
+
+    def ratio(a, b):
+        return a / b if a is not None and b is not None and b > 0 else None
+
+    fl = [(n, ratio(v.get("jointload 1t"), v.get("floor"))) for n, v in by_n.items()]
+    fl = [(n, x) for n, x in fl if x is not None]
+    if fl:
+        worst = max(fl, key=lambda t: t[1])
+        verdict.append(f"- Within 2× of the memory floor (1 thread): {'MET' if worst[1] <= 2 else 'NOT MET'} — "
+                       f"jl 1t / floor = " + ", ".join(f"{x:.2f}× (n={n})" for n, x in fl))
+    for n0, target in ((3, 20), (48, 10)):
+        v = by_n.get(n0)
+        if v and "pin batched 1t" in v:
+            x = ratio(v["pin batched 1t"], v["jointload 1t"])
+            verdict.append(f"- ≥ {target}× faster than Pinocchio rneaInParallel (1 thread) at n = {n0}: "
+                           f"{'MET' if x >= target else 'NOT MET'} — {x:.1f}×")
+    nr = [(n, ratio(v.get("numpy"), v.get("jointload 1t"))) for n, v in by_n.items()]
+    nr = [(n, x) for n, x in nr if x is not None]
+    if nr:
+        worst = min(nr, key=lambda t: t[1])
+        verdict.append(f"- ≥ 20× faster than numpy: {'MET' if worst[1] >= 20 else 'NOT MET'} — "
+                       + ", ".join(f"{x:.1f}× (n={n})" for n, x in nr))
+    ns_ = sorted(by_n)
+    if len(ns_) >= 3:
+        t = np.array([by_n[n]["jointload 1t"] for n in ns_])
+        per_link = t / np.array(ns_)
+        slope = np.polyfit(np.log(ns_), np.log(t), 1)[0]
+        big = [n for n in ns_ if n >= 6]
+        slope_big = np.polyfit(np.log(big), np.log([by_n[n]["jointload 1t"] for n in big]), 1)[0] if len(big) >= 2 else float("nan")
+        spread = per_link[[i for i, n in enumerate(ns_) if n >= 6]] if len(big) else per_link
+        lin = 0.8 <= slope_big <= 1.2 and spread.max() / spread.min() <= 1.5
+        verdict.append(f"- O(n) per sample (log-log slope of jl 1t vs n; ~1 = linear, criterion slope in [0.8, 1.2] "
+                       f"and ns/link within 1.5× for n ≥ 6): {'MET' if lin else 'NOT MET'} — slope {slope:.2f} over "
+                       f"n = {ns_[0]}..{ns_[-1]}, {slope_big:.2f} over n ≥ 6; ns per link: "
+                       + ", ".join(f"{x:.1f} (n={n})" for n, x in zip(ns_, per_link)))
+    tr = [(n, ratio(v.get("jointload 1t"), v.get("jointload 2t"))) for n, v in by_n.items()]
+    tr = [(n, x) for n, x in tr if x is not None]
+    big_enough = all(r["N"] >= 100_000 for r in rows)
+    if tr:
+        worst = min(tr, key=lambda t: t[1])
+        verdict.append(f"- 2 threads ≥ 1.8× one thread for N ≥ 10^5: "
+                       f"{('MET' if worst[1] >= 1.8 else 'NOT MET') if big_enough else 'N < 10^5 in this run: not assessed'} — "
+                       + ", ".join(f"{x:.2f}× (n={n})" for n, x in tr))
+    verdict.append("- Python within 10 % of the Rust bench: not measured here (run `cargo bench` separately, "
+                   "never at the same time as this script).")
+
+    text = [
+        "# jointload vs peers\n",
+        f"Command: `{cmdline}`\n",
+        *[f"- {m}" for m in machine],
+        *[f"- NOTE: {m}" for m in notes],
+        "",
+        "ns per sample, best of repeats, float64, C-ordered (N, n) inputs; jointload: totals "
+        "(joint_torque and joint_force) through Python; Pinocchio/MuJoCo: torques only; floor: "
+        "copying 3n doubles in and 3n out per sample into a preallocated buffer (floor+alloc: into a fresh array). "
+        "others' load: share of all CPUs used by other processes during that n's timings (should be ~0 %).",
+        "",
+        table,
+        "",
+        "Samples used per tool:",
+        "",
+        counts_table,
+        "",
+        "Per-call cost of one sample, µs (min over batches; jl (): batch shape (), jl (1,n): one row; "
+        "t=None: all cores):",
+        "",
+        oh_table,
+        "",
+        "SPEC §6 targets:",
+        "",
+        *verdict,
+        "",
+    ]
+    report = "\n".join(text)
+    print("\n" + report)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "compare.md").write_text(report)
+    print(f"wrote {args.out / 'compare.md'}")
+
+    if args.plot:
+        try:
+            import matplotlib
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+            import matplotlib.ticker
+        except ImportError:
+            print("matplotlib not installed: no plot")
+            return
+        fig, ax = plt.subplots(figsize=(7, 5))
+        for c in cols:
+            pts = [(r["n"], r["res"][c]) for r in rows if c in r["res"]]
+            if pts:
+                ax.plot(*zip(*pts), marker="o", label=c,
+                        linestyle="--" if c.startswith("floor") else "-")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("links n")
+        ax.set_ylabel("ns per sample")
+        ax.set_xticks([r["n"] for r in rows])
+        ax.set_xticklabels([str(r["n"]) for r in rows])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.grid(True, which="both", alpha=0.3)
+        ax.set_title(f"Inverse dynamics of a planar n-link chain\n{cpu_model()}, N up to {max(r['N'] for r in rows):,}",
+                     fontsize=10)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(args.out / "scaling.png", dpi=120)
+        print(f"wrote {args.out / 'scaling.png'}")
+
+
+if __name__ == "__main__":
+    main()
