@@ -31,10 +31,25 @@ Example::
                                  muscle_forces=[[150.0], [120.0]])
     res.joint_torque            # (2, 2), N m
     res.joint_force_in_link_frame(on="distal")   # (2, 2, 2): compression, shear
+
+Unique contributions: ``contributions=True`` also returns each source's exact share of the
+joint loads (``res.sources``; ``res.joint_torque_contributions`` (..., J, S),
+``res.joint_force_contributions`` (..., J, S, 2), ``res.muscle_torque_contributions``
+(..., J, M), ``res.joint_force_contributions_in_link_frame()``), ``res.contributions_table(
+joint, component)`` tabulates one joint output by source (pandas if installed), and
+``jointload.plot_contributions`` plots it (matplotlib: the ``plot`` extra)::
+
+    res = chain.inverse_dynamics(theta, np.zeros_like(theta), np.zeros_like(theta),
+                                 muscle_forces=[[150.0], [120.0]], contributions=True)
+    res.contributions_table("forearm", "shear")   # elbow shear on the forearm, by source
+
+``outputs=("joint_torque", "joint_force")`` computes only those outputs (faster for large
+batches); the others are None.
 """
 
 from jointload._jointload import (
     MAX_THREADS,
+    OUTPUTS,
     Base,
     Chain,
     Contact,
@@ -48,9 +63,11 @@ from jointload._jointload import (
     __version__,
     polar,
 )
+from jointload.plot import plot_contributions
 
 __all__ = [
     "MAX_THREADS",
+    "OUTPUTS",
     "Base",
     "Chain",
     "Contact",
@@ -62,5 +79,6 @@ __all__ = [
     "Muscle",
     "ShapeError",
     "__version__",
+    "plot_contributions",
     "polar",
 ]

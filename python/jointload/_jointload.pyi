@@ -16,6 +16,7 @@ __all__ = [
     "MAX_THREADS",
     "ModelError",
     "Muscle",
+    "OUTPUTS",
     "ShapeError",
     "__version__",
     "polar",
@@ -23,6 +24,8 @@ __all__ = [
 
 __version__: str
 MAX_THREADS: int
+# The names accepted by `Chain.inverse_dynamics(outputs=...)`, in SPEC order.
+OUTPUTS: tuple[str, ...]
 
 class JointloadError(ValueError):
     """Base class of every jointload error; a subclass of ValueError."""
@@ -41,6 +44,17 @@ _Body = str | int
 _Point = Iterable[SupportsFloat]
 _Float = SupportsFloat | SupportsIndex
 _Array = NDArray[np.float64]
+_Output = Literal[
+    "joint_torque",
+    "joint_force",
+    "spanning_muscle_force",
+    "intersegmental_force",
+    "muscle_torque",
+    "residual_torque",
+    "force_residual",
+    "com_acceleration",
+]
+_Component = Literal["torque", "force_x", "force_y", "compression", "shear", "muscle_torque"]
 
 def polar(r: float, angle: float) -> tuple[float, float]:
     """(r cos(angle), r sin(angle)): a point in polar form in a link frame."""
@@ -157,6 +171,8 @@ class Chain:
         base_acceleration: ArrayLike | None = None,
         formulation: Literal["distal", "proximal"] = "distal",
         contributions: bool = False,
+        joints: int | str | Iterable[int | str] | None = None,
+        outputs: _Output | Iterable[_Output] | None = None,
         threads: int | None = None,
     ) -> InverseDynamics: ...
     def __reduce__(self) -> tuple[Any, tuple[str]]: ...
@@ -164,6 +180,8 @@ class Chain:
 
 @final
 class InverseDynamics:
+    # Each output is None when `outputs=` left it out. They are typed as arrays, as every
+    # call without `outputs=` returns them all.
     @property
     def joint_torque(self) -> _Array: ...
     @property
@@ -180,6 +198,19 @@ class InverseDynamics:
     def force_residual(self) -> _Array: ...
     @property
     def com_acceleration(self) -> _Array: ...
+    # None unless computed with contributions=True.
+    @property
+    def joint_torque_contributions(self) -> _Array | None: ...
+    @property
+    def joint_force_contributions(self) -> _Array | None: ...
+    @property
+    def muscle_torque_contributions(self) -> _Array | None: ...
+    @property
+    def sources(self) -> tuple[str, ...] | None: ...
+    @property
+    def joints(self) -> tuple[int, ...] | None: ...
+    @property
+    def outputs(self) -> tuple[_Output, ...]: ...
     @property
     def batch_shape(self) -> tuple[int, ...]: ...
     @property
@@ -191,3 +222,17 @@ class InverseDynamics:
         on: Literal["distal", "proximal"] = "distal",
         frame_angle: ArrayLike | None = None,
     ) -> _Array: ...
+    def joint_force_contributions_in_link_frame(
+        self,
+        on: Literal["distal", "proximal"] = "distal",
+        frame_angle: ArrayLike | None = None,
+    ) -> _Array: ...
+    # A pandas.DataFrame when pandas is installed, else a numpy structured array.
+    def contributions_table(
+        self,
+        joint: int | str,
+        component: _Component,
+        *,
+        on: Literal["distal", "proximal"] | None = None,
+        frame_angle: SupportsFloat | None = None,
+    ) -> Any: ...

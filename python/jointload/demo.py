@@ -32,7 +32,12 @@ Model data (published magnitudes, carried over with their sources):
 The quadriceps tension is solved per sample from the library itself: the required knee torque
 (joint_torque, which no muscle enters) minus the hamstrings' torque, divided by the torque of
 a unit quadriceps tension (muscle_torque with tension 1 N), both from one batched call; a
-second call with those tensions gives the joint loads (and a residual torque of ~0).
+second call with those tensions gives the joint loads (and a residual torque of ~0) and, with
+contributions=True, the exact share of each source in them: the quadriceps against the
+hamstrings' co-contraction, the weight of the shank and foot, the ankle weight and the motion
+(the shank's angular acceleration and velocity). The demo prints the largest shares of the
+tibiofemoral compression and shear at a few knee angles, and plots the shear's shares over the
+motion (with matplotlib; ``python -m jointload demo --plot PATH``).
 """
 
 from __future__ import annotations
@@ -97,15 +102,19 @@ def leg_extension_chain(body_mass: float = 75.0, stature: float = 1.75) -> jl.Ch
     )
 
 
+PERIOD = 3.0
+
+
 def knee_trajectory(
-    n_samples: int = 301, period: float = 3.0
+    n_samples: int = 301, period: float = PERIOD, t: NDArray[np.float64] | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Knee flexion 90 deg -> 0 deg -> 90 deg over one period, cosine profile.
 
     Flexion phi(t) = 45 deg (1 + cos(2 pi t / T)); the shank angle is theta = -phi, with
-    analytic derivatives. Returns t (N,) and theta, theta_dot, theta_ddot (N, 1).
+    analytic derivatives. Returns t (N,) and theta, theta_dot, theta_ddot (N, 1); t is
+    n_samples evenly spaced times over the period unless given.
     """
-    t = np.linspace(0.0, period, n_samples)
+    t = np.linspace(0.0, period, n_samples) if t is None else np.asarray(t, dtype=np.float64)
     amplitude = math.radians(45.0)
     w = 2.0 * math.pi / period
     theta = -amplitude * (1.0 + np.cos(w * t))
@@ -127,14 +136,28 @@ class LegExtension:
     compression: NDArray[np.float64]
     shear: NDArray[np.float64]
     residual_torque: NDArray[np.float64]
+    #: The second call, with contributions=True: every output and each source's share.
+    result: jl.InverseDynamics
+
+
+def extension_time(flexion_deg: float, period: float = PERIOD) -> float:
+    """The time in the extension phase (0 .. period/2) at which the knee flexion is
+    `flexion_deg` (0 .. 90)."""
+    return math.acos(flexion_deg / 45.0 - 1.0) * period / (2.0 * math.pi)
 
 
 def leg_extension(
-    body_mass: float = 75.0, stature: float = 1.75, load_mass: float = 15.0, n_samples: int = 301
+    body_mass: float = 75.0,
+    stature: float = 1.75,
+    load_mass: float = 15.0,
+    n_samples: int = 301,
+    t: NDArray[np.float64] | None = None,
 ) -> LegExtension:
-    """Run the leg-extension example; see the module docstring."""
+    """Run the leg-extension example at n_samples times over the motion (or at the times t);
+    see the module docstring."""
     chain = leg_extension_chain(body_mass, stature)
-    t, theta, theta_dot, theta_ddot = knee_trajectory(n_samples)
+    t, theta, theta_dot, theta_ddot = knee_trajectory(n_samples, t=t)
+    n_samples = len(t)
     length = chain.links[0].length
     # Ankle-weight force on the shank: m_w (g - a_ankle), a_ankle = l (theta_ddot w - theta_dot^2 u).
     th, thd, thdd = theta[:, 0], theta_dot[:, 0], theta_ddot[:, 0]
@@ -167,9 +190,11 @@ def leg_extension(
     moment_arm = first.muscle_torque[1, :, 0]  # N m per N of tension = m
     quadriceps = np.maximum((required - hamstring_torque) / moment_arm, 0.0)
 
-    # Call 2: the solved tensions.
+    # Call 2: the solved tensions, and each source's share of the loads.
     tensions = np.column_stack([quadriceps, np.broadcast_to(hamstrings, (n_samples, 2))])
-    res = chain.inverse_dynamics(theta, theta_dot, theta_ddot, muscle_forces=tensions, contact_forces=contact_forces)
+    res = chain.inverse_dynamics(
+        theta, theta_dot, theta_ddot, muscle_forces=tensions, contact_forces=contact_forces, contributions=True
+    )
     on_tibia = res.joint_force_in_link_frame(on="distal")
     return LegExtension(
         t=t,
@@ -181,6 +206,7 @@ def leg_extension(
         compression=on_tibia[:, 0, 0],
         shear=on_tibia[:, 0, 1],
         residual_torque=res.residual_torque[:, 0],
+        result=res,
     )
 
 
@@ -203,9 +229,70 @@ def format_table(r: LegExtension, rows: int = 13) -> str:
     return "\n".join(lines)
 
 
+# Short names of the demo chain's sources, for the printed shares.
+SHORT_LABELS = {
+    "muscle:quadriceps": "quadriceps",
+    "muscle:biceps_femoris_long_head": "biceps femoris",
+    "muscle:semimembranosus": "semimembranosus",
+    "contact:ankle_weight": "ankle weight",
+    "gravity:shank_foot": "shank weight",
+    "angular_acceleration:shank_foot": "angular accel.",
+    "angular_velocity:shank_foot": "angular vel.",
+}
+
+# The knee angles at which the demo lists the shares, deg of flexion (extension phase).
+SHARE_ANGLES = (90.0, 60.0, 30.0, 0.0)
+
+
+def format_shares(r: LegExtension) -> str:
+    """For each sample of r: the knee compression and shear on the tibia, then every share
+    of at least 0.5 N by source, largest first, in N."""
+    res = r.result
+    assert res.sources is not None
+    parts = res.joint_force_contributions_in_link_frame(on="distal")[:, 0]  # (N, S, 2)
+    lines = []
+    for i in range(len(r.t)):
+        for c, (name, total) in enumerate((("compression", r.compression[i]), ("shear", r.shear[i]))):
+            values = parts[i, :, c]
+            order = [j for j in np.argsort(-np.abs(values), kind="stable") if abs(values[j]) >= 0.5]
+            shown = [f"{SHORT_LABELS.get(res.sources[j], res.sources[j])} {values[j]:+.0f}" for j in order]
+            angle = f"{math.degrees(r.knee_flexion[i]):4.0f} deg" if c == 0 else ""
+            line = f"{angle:>8}  {name:<11} {total:+6.0f} ="
+            indent = len(line)
+            for k, item in enumerate(shown):  # wrap between items at 92 columns
+                sep = "," if k < len(shown) - 1 else ""
+                if len(line) + 1 + len(item) + len(sep) > 92 and len(line) > indent:
+                    lines.append(line)
+                    line = " " * indent
+                line += f" {item}{sep}"
+            lines.append(line)
+    return "\n".join(lines)
+
+
+def write_shear_plot(r: LegExtension, path: str) -> str:
+    """The contributions to the knee shear on the tibia over the motion, as a PNG at `path`
+    (needs matplotlib). Returns the path."""
+    from matplotlib.figure import Figure
+
+    from jointload.plot import plot_contributions
+
+    fig = Figure(figsize=(10.0, 5.5), layout="constrained")
+    ax = fig.add_subplot()
+    plot_contributions(r.result, 1, "shear", ax=ax, time=r.t, on="distal")
+    ax.set_title(
+        "Seated leg extension: shares of the knee shear on the tibia\n"
+        "(> 0: the femur pushes the tibia anteriorly, PCL-type load; < 0: ACL-type load)"
+    )
+    ax.set_xlabel("time (s): knee flexion 90 deg at 0 s, full extension at 1.5 s, 90 deg at 3 s")
+    ax.axvline(PERIOD / 2.0, color="0.4", linewidth=0.8, linestyle=":")
+    fig.savefig(path, dpi=110)
+    return path
+
+
 def report(body_mass: float = 75.0, stature: float = 1.75, load_mass: float = 15.0) -> str:
     """The demo's printed text."""
     r = leg_extension(body_mass, stature, load_mass)
+    at = leg_extension(body_mass, stature, load_mass, t=np.array([extension_time(a) for a in SHARE_ANGLES]))
     chain = leg_extension_chain(body_mass, stature)
     shank = chain.links[0]
     bf, sm = r.muscle_forces[0, 1], r.muscle_forces[0, 2]
@@ -225,5 +312,15 @@ def report(body_mass: float = 75.0, stature: float = 1.75, load_mass: float = 15
             "frame; shear > 0: the femur pushes the tibia anteriorly (a PCL-type load); shear < 0:",
             "it pulls the tibia posteriorly, the restraint the ACL provides near extension.",
             f"max |residual torque| over the motion: {np.max(np.abs(r.residual_torque)):.1e} N m",
+            "",
+            "Where the knee load comes from (contributions=True): the exact share of each source, N,",
+            "largest first, during the extension:",
+            format_shares(at),
+            "",
+            "A muscle's share is the joint's reaction to its pull: the quadriceps presses the tibia",
+            "onto the femur and, near extension, draws it forward (shear < 0: what the ACL resists);",
+            "the co-contracting hamstrings push the shear the other way (> 0). The weights of the",
+            "shank and of the ankle weight, and the shank's motion, make up the rest; the shares add",
+            "up to the totals exactly (a share is what the load would be with that source alone).",
         ]
     )

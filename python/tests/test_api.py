@@ -9,6 +9,7 @@ import copy
 import json
 import math
 import pickle
+import re
 import shutil
 import subprocess
 import sys
@@ -249,7 +250,14 @@ def test_coincident_muscle_attachments_raise_input_error() -> None:
         (dict(threads=-3), "threads"),
         (dict(threads=2**70), "threads"),
         (dict(threads=jl.MAX_THREADS + 1), "threads"),
-        (dict(contributions=True), "contributions"),
+        (dict(outputs=("joint_torque", "torque")), "outputs"),
+        (dict(outputs="joint_forces"), "outputs"),
+        (dict(contributions=True, joints=[0]), "joints"),
+        (dict(contributions=True, joints=(1, 4)), "joints"),
+        (dict(contributions=True, joints=-1), "joints"),
+        (dict(contributions=True, joints=["shank", "pelvis"]), "joints"),
+        (dict(contributions=True, joints="tibia"), "joints"),
+        (dict(joints=[1]), "joints"),
     ],
 )
 def test_bad_options_raise_input_error_naming_the_option(kw, argument) -> None:
@@ -579,22 +587,67 @@ def test_compression_sign_on_hanging_and_standing_links() -> None:
 # --- demo and stub ----------------------------------------------------------------------------
 
 
-def test_demo_runs_and_prints_the_table() -> None:
-    out = subprocess.run([sys.executable, "-m", "jointload", "demo"], capture_output=True, text=True, timeout=60)
+def test_demo_runs_and_prints_the_table(tmp_path) -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "jointload", "demo"], capture_output=True, text=True, timeout=60, cwd=tmp_path
+    )
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()
     assert any("knee flexion" in x and "compression" in x and "shear" in x for x in lines)
     assert any("(deg)" in x and "(N m)" in x and "(N)" in x for x in lines)
-    rows = [x for x in lines if x[:5].strip().replace(".", "").isdigit()]
+    rows = [x for x in lines if re.match(r"^ ?\d\.\d\d ", x)]  # the table's rows start with t (s)
     assert 10 <= len(rows) <= 15
     assert float(rows[0].split()[1]) == pytest.approx(90.0) and float(rows[len(rows) // 2].split()[1]) == pytest.approx(0.0)
     exe = shutil.which("jointload")
     if exe is not None:
-        assert subprocess.run([exe, "demo"], capture_output=True, timeout=60).returncode == 0
+        assert subprocess.run([exe, "demo", "--no-plot"], capture_output=True, timeout=60).returncode == 0
     from jointload.__main__ import main
 
-    assert main(["demo", "--load", "5"]) == 0
+    assert main(["demo", "--load", "5", "--no-plot"]) == 0
     assert main([]) == 2
+    # Without --no-plot the PNG goes to the current directory when matplotlib is there.
+    png = tmp_path / "jointload-demo-shear.png"
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        assert not png.exists() and "no plot" in out.stdout
+    else:
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and str(png.name) in out.stdout
+
+
+def test_demo_prints_the_largest_shares_of_the_knee_load(tmp_path, capsys) -> None:
+    from jointload.__main__ import main
+    from jointload.demo import SHARE_ANGLES, extension_time, leg_extension
+
+    path = tmp_path / "shear.png"
+    assert main(["demo", "--plot", str(path)]) == 0
+    text = capsys.readouterr().out
+    if "no plot" not in text:
+        assert path.read_bytes()[:4] == b"\x89PNG" and str(path) in text
+    lines = text.splitlines()
+    start = next(i for i, x in enumerate(lines) if x.startswith("Where the knee load comes from"))
+    shares = "\n".join(lines[start:])
+    # Oracle: the same motion at the four angles, its compression and shear on the tibia, and
+    # each share from the contributions in the tibial frame.
+    r = leg_extension(t=np.array([extension_time(a) for a in SHARE_ANGLES]))
+    np.testing.assert_allclose(np.degrees(r.knee_flexion), SHARE_ANGLES, atol=1e-9)
+    parts = r.result.joint_force_contributions_in_link_frame()[:, 0]
+    sources = r.result.sources
+    assert sources is not None
+    quad, semimembranosus = sources.index("muscle:quadriceps"), sources.index("muscle:semimembranosus")
+    for i, angle in enumerate(SHARE_ANGLES):
+        block = re.search(rf"^ *{angle:.0f} deg  compression +([+-]\d+) = (.*?)\n +shear +([+-]\d+) = (.*?)(?=\n *\d+ deg|\n\n)", shares, re.M | re.S)
+        assert block, angle
+        assert int(block[1]) == round(r.compression[i]) and int(block[3]) == round(r.shear[i])
+        for c, listed in ((0, block[2]), (1, block[4])):
+            items = re.findall(r"([a-z][a-z .]+?) ([+-]\d+)", listed)
+            values = [int(v) for _, v in items]
+            assert values == sorted(values, key=abs, reverse=True)  # largest first
+            assert sum(values) == pytest.approx(parts[i, :, c].sum(), abs=len(values))  # all shares >= 0.5 N
+            assert int(dict(items)["quadriceps"]) == round(parts[i, quad, c])
+    # The physics the text states: near extension the quadriceps draws the tibia forward
+    # (shear < 0) and the hamstrings push the other way; the quadriceps compresses the knee.
+    assert parts[3, quad, 1] < 0 < parts[3, semimembranosus, 1] and (parts[:, quad, 0] > 0).all()
 
 
 def test_demo_quadriceps_tension_balances_the_knee_torque() -> None:

@@ -24,6 +24,7 @@ fn _jointload(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ShapeError", py.get_type::<error::ShapeError>())?;
     m.add("InputError", py.get_type::<error::InputError>())?;
     m.add("MAX_THREADS", batch::MAX_THREADS)?;
+    m.add("OUTPUTS", pyo3::types::PyTuple::new(py, batch::OUTPUT_NAMES)?)?;
     model::register(m)?;
     m.add_class::<batch::PyInverseDynamics>()?;
     Ok(())

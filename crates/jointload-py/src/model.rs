@@ -691,18 +691,37 @@ impl PyChain {
     ///
     /// formulation: "distal" (Eqs. 9 and 23: loads on the links distal to each joint; the base
     /// load is never used) or "proximal" (Eqs. 10 and 24: the base load and the links
-    /// proximal to the joint for the joint force). contributions: reserved; only False is
-    /// accepted in this version. threads: None uses every core, 1 the calling thread only,
-    /// k > 1 a pool of k threads (at most 1024). The GIL is released during the computation.
+    /// proximal to the joint for the joint force).
+    ///
+    /// contributions: True also splits joint_torque, joint_force and muscle_torque into the
+    /// exact part of each source (result.sources, in the SPEC's order: gravity of the base and
+    /// of each link, each contact, each muscle, each link's angular acceleration, each link's
+    /// angular velocity, the base acceleration), in the same call and formulation:
+    /// joint_torque_contributions (..., J, S), joint_force_contributions (..., J, S, 2),
+    /// muscle_torque_contributions (..., J, M). joints: which joints get contribution rows, as
+    /// a sequence of 1-based joint numbers (or link names: link k means joint k, at its
+    /// proximal end), in the order given; None (default) is every joint 1..n. Selecting joints
+    /// saves memory on long chains: the contributions take N x J x (3 S + M) values. Only
+    /// with contributions=True.
+    ///
+    /// outputs: None (default) computes all 8 outputs; a sequence of output names (e.g.
+    /// ("joint_torque", "joint_force")) computes and allocates only those, the others are None
+    /// on the result. For large batches the evaluation is bound by memory traffic, so writing
+    /// 3 values per link and sample instead of 11 is correspondingly faster.
+    ///
+    /// threads: None uses every core, 1 the calling thread only, k > 1 a pool of k threads (at
+    /// most 1024); batches of up to a few hundred samples always run on the calling thread.
+    /// The GIL is released during the computation.
     ///
     /// Inputs may be any array-like convertible to float64 (lists, float32, C or Fortran order,
     /// strided views). A NaN or infinity in one sample makes only that sample's outputs NaN.
     /// Raises ShapeError for a wrong shape, InputError for a negative tension, coincident
-    /// muscle attachments in a sample or a bad option.
+    /// muscle attachments in a sample or a bad option (formulation, contact_point_frame,
+    /// joints, outputs, threads).
     #[pyo3(signature = (
         theta, theta_dot, theta_ddot, *, muscle_forces = None, contact_forces = None, contact_points = None,
         contact_point_frame = "link", contact_moments = None, base_acceleration = None, formulation = "distal",
-        contributions = false, threads = None
+        contributions = false, joints = None, outputs = None, threads = None
     ))]
     #[allow(clippy::too_many_arguments)] // The keyword arguments of SPEC §4, one Rust argument each.
     fn inverse_dynamics<'py>(
@@ -719,6 +738,8 @@ impl PyChain {
         base_acceleration: Option<&Bound<'py, PyAny>>,
         formulation: &str,
         contributions: bool,
+        joints: Option<&Bound<'py, PyAny>>,
+        outputs: Option<&Bound<'py, PyAny>>,
         threads: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<batch::PyInverseDynamics> {
         let args = batch::Arguments {
@@ -733,6 +754,8 @@ impl PyChain {
             base_acceleration,
             formulation,
             contributions,
+            joints,
+            outputs,
             threads,
         };
         batch::inverse_dynamics(py, &self.inner, &args)
