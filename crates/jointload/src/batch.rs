@@ -175,23 +175,24 @@ impl<'a> Inputs<'a> {
         let big_n = self.n_samples(chain)?;
         let m = chain.n_muscles();
         let c = chain.n_contacts();
-        let check = |argument: &str, v: Option<&[f64]>, per: usize, what: &str| -> Result<()> {
+        // The description of what was expected is only written when something is wrong.
+        let check = |argument: &str, v: Option<&[f64]>, per: usize, what: &dyn Fn() -> String| -> Result<()> {
             match v {
                 Some(v) if v.len() != big_n * per => Err(Error::Shape {
                     argument: argument.into(),
-                    expected: format!("{} values ({big_n} samples x {what})", big_n * per),
+                    expected: format!("{} values ({big_n} samples x {})", big_n * per, what()),
                     found: format!("{} values", v.len()),
                 }),
                 _ => Ok(()),
             }
         };
-        check("theta_dot", Some(self.theta_dot), n, &format!("{n} links"))?;
-        check("theta_ddot", Some(self.theta_ddot), n, &format!("{n} links"))?;
-        check("muscle_forces", self.muscle_forces, m, &format!("{m} muscles"))?;
-        check("contact_forces", self.contact_forces, 2 * c, &format!("{c} contacts x 2"))?;
-        check("contact_points", self.contact_points, 2 * c, &format!("{c} contacts x 2"))?;
-        check("contact_moments", self.contact_moments, c, &format!("{c} contacts"))?;
-        check("base_acceleration", self.base_acceleration, 2, "2")?;
+        check("theta_dot", Some(self.theta_dot), n, &|| format!("{n} links"))?;
+        check("theta_ddot", Some(self.theta_ddot), n, &|| format!("{n} links"))?;
+        check("muscle_forces", self.muscle_forces, m, &|| format!("{m} muscles"))?;
+        check("contact_forces", self.contact_forces, 2 * c, &|| format!("{c} contacts x 2"))?;
+        check("contact_points", self.contact_points, 2 * c, &|| format!("{c} contacts x 2"))?;
+        check("contact_moments", self.contact_moments, c, &|| format!("{c} contacts"))?;
+        check("base_acceleration", self.base_acceleration, 2, &|| "2".to_owned())?;
         if let Some(t) = self.muscle_forces {
             if let Some(pos) = t.iter().position(|&x| x < 0.0) {
                 let muscle = pos % m;
