@@ -57,7 +57,7 @@
 use rayon::prelude::*;
 
 use crate::batch::{Formulation, Inputs, Options, Parallelism, PointFrame};
-use crate::engine::{cross, perp, V2, COINCIDENT_TOLERANCE};
+use crate::engine::{cross, perp, COINCIDENT_TOLERANCE, V2};
 use crate::error::{Error, Result};
 use crate::model::Chain;
 
