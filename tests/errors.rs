@@ -71,6 +71,32 @@ fn every_bad_model_is_a_model_error_naming_the_item() {
     assert_eq!(e, Error::DuplicateName { kind: "contacts", name: "ankle".into(), first: 0, second: 1 });
 }
 
+/// Every bit of every number survives the JSON round trip, for numbers that need all 17
+/// significant digits (serde_json parses floats exactly only with `float_roundtrip`).
+#[test]
+fn json_round_trips_are_bit_identical_for_arbitrary_numbers() {
+    let mut state = 0x2545F4914F6CDD1Du64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        // A positive finite double with random mantissa bits, spread over many magnitudes.
+        f64::from_bits((state & 0x000F_FFFF_FFFF_FFFF) | ((1000 + (state >> 52) % 48) << 52))
+    };
+    for _ in 0..500 {
+        let mut spec = two_links();
+        for l in &mut spec.links {
+            (l.length, l.mass, l.com, l.inertia) = (next(), next(), [next(), -next()], next());
+        }
+        spec.base.mass = next();
+        spec.muscles[0].insertion.point = [next(), next()];
+        spec.gravity = [next(), -next()];
+        let chain = Chain::new(spec).unwrap();
+        let back: Chain = serde_json::from_str(&serde_json::to_string(&chain).unwrap()).unwrap();
+        assert_eq!(back, chain);
+    }
+}
+
 #[test]
 fn the_model_round_trips_through_json_and_is_validated_when_read() {
     let chain = Chain::new(two_links()).unwrap();
