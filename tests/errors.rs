@@ -186,3 +186,35 @@ fn an_empty_batch_is_fine() {
     assert_eq!(out.n_samples, 0);
     assert!(out.joint_force.is_empty() && out.force_residual.is_empty());
 }
+
+/// The public kernels check what they are given instead of indexing out of bounds.
+#[test]
+fn kernels_called_directly_check_their_range_buffers_and_scratch() {
+    use jointload::engine::{Kernel, Scratch};
+    use jointload::simd::{BlockKernel, BlockScratch};
+    use jointload::{Formulation, Outputs};
+    let chain = Chain::new(two_links()).unwrap();
+    let other = Chain::new(ChainSpec { links: vec![Link::new("a", 1.0, 1.0, [0.5, 0.0], 0.1)], ..two_links() });
+    assert!(other.is_err()); // the muscle refers to "shank": a one-link chain must not have it
+    let one =
+        Chain::new(ChainSpec { links: vec![Link::new("a", 1.0, 1.0, [0.5, 0.0], 0.1)], ..Default::default() }).unwrap();
+    let (th, z) = (vec![0.1; 6], vec![0.0; 6]);
+    let inputs = Inputs::new(&th, &z, &z);
+    let k = BlockKernel::new(&chain, &inputs, Formulation::Distal).unwrap();
+    let mut out = Outputs::zeros(3, 2);
+    let e = k.run(&mut BlockScratch::new(&chain), 2, 4, out.as_mut()).unwrap_err();
+    assert_eq!(e.to_string(), "start..end: expected a range of samples within 0..3, found 2..4");
+    let e = k.run(&mut BlockScratch::new(&one), 0, 3, out.as_mut()).unwrap_err();
+    assert!(e.to_string().starts_with("scratch: expected scratch made for a chain of 2 links"), "{e}");
+    let e = k.run(&mut BlockScratch::new(&chain), 0, 2, out.as_mut()).unwrap_err();
+    assert!(e.to_string().starts_with("joint_torque: expected 4 values"), "{e}");
+    assert!(k.run(&mut BlockScratch::new(&chain), 0, 3, out.as_mut()).is_ok());
+    let s = Kernel::new(&chain, &inputs, Formulation::Distal).unwrap();
+    assert!(s.run(&mut Scratch::new(&one), 0, 3, out.as_mut()).is_err());
+    assert!(Kernel::new(&chain, &Inputs::new(&th[..5], &z, &z), Formulation::Distal).is_err());
+    // Out-of-range look-ups answer None.
+    assert_eq!(chain.spanned_joints(1), None);
+    assert_eq!(chain.body_name(3), None);
+    assert_eq!(jointload::Source::Muscle(5).label(&chain), None);
+    assert_eq!(jointload::Source::AngularVelocity(0).label(&chain), None);
+}

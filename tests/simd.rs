@@ -49,8 +49,7 @@ fn sin_cos_is_within_two_ulps_of_the_library() {
 fn simd(case: &jointload_suite::Case, f: Formulation, isa: Isa) -> Outputs {
     let mut out = Outputs::zeros(case.n_samples, case.chain.n_links());
     let inputs = case.inputs();
-    inputs.validate(&case.chain).unwrap();
-    let k = BlockKernel::with_isa(&case.chain, &inputs, f, isa);
+    let k = BlockKernel::with_isa(&case.chain, &inputs, f, isa).unwrap();
     k.run(&mut BlockScratch::new(&case.chain), 0, case.n_samples, out.as_mut()).unwrap();
     out
 }

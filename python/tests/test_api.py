@@ -303,10 +303,9 @@ def test_nan_in_one_sample_leaves_every_other_sample_bit_identical(threads: int)
     for name in OUTPUTS:
         x, y = getattr(a, name)[keep], getattr(b, name)[keep]
         assert x.tobytes() == y.tobytes(), name
-    # The perturbed samples: not finite where the perturbed input enters.
-    assert (~np.isfinite(b.joint_torque[[7, 600, 1100]])).any(axis=-1).all()
-    assert np.isnan(b.muscle_torque[1300]).any() and np.isnan(b.joint_force[1300]).any()
-    assert np.isnan(b.joint_torque[7]).all()  # theta enters every joint's torque
+    # The perturbed samples: every output is NaN (an infinity does not come out as ±inf).
+    for name in OUTPUTS:
+        assert np.isnan(getattr(b, name)[bad]).all(), name
 
 
 # --- array-likes, shapes ----------------------------------------------------------------------
@@ -456,6 +455,23 @@ def test_pickle_and_json_round_trips_give_bit_identical_results() -> None:
         assert pickle.loads(pickle.dumps(part)) == part
         assert eval(repr(part), {k: getattr(jl, k) for k in jl.__all__}) == part  # noqa: S307
     assert chain != jl.Chain([link()])
+
+
+def test_round_trips_keep_every_bit_of_numbers_that_need_17_digits() -> None:
+    rng = np.random.default_rng(81)
+
+    def num() -> float:
+        # Random mantissa bits over many magnitudes: the decimals need all 17 digits.
+        return float(np.ldexp(1.0 + rng.random(), int(rng.integers(-20, 30))))
+
+    for _ in range(200):
+        links = [jl.Link(f"l{i}", num(), num(), (num(), -num()), num()) for i in range(3)]
+        chain = jl.Chain(links, base=jl.Base("b", num(), (num(), num())), gravity=(num(), -num()))
+        for c in (jl.Chain.from_json(chain.to_json()), pickle.loads(pickle.dumps(chain))):
+            assert c == chain
+            for a, b in zip(c.links, chain.links):
+                assert (a.length, a.mass, a.com, a.inertia) == (b.length, b.mass, b.com, b.inertia)
+            assert c.gravity == chain.gravity and c.base == chain.base
 
 
 # --- chain properties -------------------------------------------------------------------------

@@ -23,7 +23,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-pin = pytest.importorskip("pinocchio")
+# A plain import: the peer is in the `test` extra, and a missing peer must fail the suite
+# rather than skip the cross-check silently.
+import pinocchio as pin  # noqa: E402
 
 from _chains import Spec, build, random_samples, random_spec  # noqa: E402
 

@@ -607,7 +607,7 @@ impl PyChain {
                 type_name(muscle)
             )));
         };
-        PyTuple::new(py, self.inner.spanned_joints(index).collect::<Vec<usize>>())
+        PyTuple::new(py, self.inner.spanned_joints(index).into_iter().flatten().collect::<Vec<usize>>())
     }
 
     /// The chain as JSON (its description, as written by users). indent=None gives one line.
@@ -660,7 +660,7 @@ impl PyChain {
             s += "\n";
             for (i, m) in spec.muscles.iter().enumerate() {
                 // i < n_muscles: the spec's muscles are the chain's, in order.
-                let spans: Vec<usize> = self.inner.spanned_joints(i).collect();
+                let spans: Vec<usize> = self.inner.spanned_joints(i).into_iter().flatten().collect();
                 s += &format!("        {},  # spans joints {spans:?}\n", PyMuscle::from_core(m).__repr__());
             }
             s += "    ";

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use crate::engine::{Kernel, Scratch};
 use crate::error::{Error, Result};
 use crate::model::Chain;
-use crate::simd::{BlockKernel, BlockScratch};
+use crate::simd::{BlockKernel, BlockScratch, Isa};
 
 /// Which of the paper's two data sets the joint loads are computed from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
@@ -154,7 +154,7 @@ impl<'a> Inputs<'a> {
     /// never leaks into other samples and never shows up as a misleading ±∞ or a finite
     /// component next to a NaN one.
     #[inline]
-    pub fn sample_is_finite(&self, chain: &Chain, s: usize) -> bool {
+    pub(crate) fn sample_is_finite(&self, chain: &Chain, s: usize) -> bool {
         let n = chain.n_links();
         let (m, c) = (chain.n_muscles(), chain.n_contacts());
         let row = |v: &[f64], per: usize| v[s * per..(s + 1) * per].iter().all(|x| x.is_finite());
@@ -315,7 +315,8 @@ impl OutputsMut<'_> {
         }
     }
 
-    fn check(&self, big_n: usize, n: usize) -> Result<()> {
+    /// Check the buffers hold `big_n` samples of an `n`-link chain.
+    pub(crate) fn check(&self, big_n: usize, n: usize) -> Result<()> {
         let t = big_n * n;
         let items: [(&str, &Option<&mut [f64]>, usize, &str); 8] = [
             ("joint_torque", &self.joint_torque, t, "samples x links"),
@@ -400,6 +401,25 @@ pub(crate) fn thread_count(p: Parallelism) -> Result<usize> {
     }
 }
 
+/// Check a kernel call's sample range and scratch against its validated batch.
+pub(crate) fn check_range(n_samples: usize, start: usize, end: usize, scratch_links: usize, n: usize) -> Result<()> {
+    if start > end || end > n_samples {
+        return Err(Error::Shape {
+            argument: "start..end".into(),
+            expected: format!("a range of samples within 0..{n_samples}"),
+            found: format!("{start}..{end}"),
+        });
+    }
+    if scratch_links != n {
+        return Err(Error::Shape {
+            argument: "scratch".into(),
+            expected: format!("scratch made for a chain of {n} links"),
+            found: format!("scratch for {scratch_links} links"),
+        });
+    }
+    Ok(())
+}
+
 /// How many thread pools of distinct sizes are kept alive between calls.
 const MAX_CACHED_POOLS: usize = 4;
 
@@ -435,8 +455,15 @@ pub(crate) fn pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> 
 ///
 /// This runs the vectorised kernel of [`crate::simd`].
 pub fn inverse_dynamics_into(chain: &Chain, inputs: &Inputs<'_>, options: &Options, out: OutputsMut<'_>) -> Result<()> {
-    let kernel = BlockKernel::new(chain, inputs, options.formulation);
-    run_chunks(chain, inputs, options, out, || BlockScratch::new(chain), |sc, a, b, o| kernel.run(sc, a, b, o))
+    let kernel = BlockKernel::prepared(chain, inputs, options.formulation, Isa::detect());
+    run_chunks(
+        chain,
+        inputs,
+        options,
+        out,
+        || BlockScratch::new(chain),
+        |sc, a, b, o| kernel.run_unchecked(sc, a, b, o),
+    )
 }
 
 /// [`inverse_dynamics_into`] with the scalar kernel of [`crate::engine`], one sample at a
@@ -448,8 +475,8 @@ pub fn inverse_dynamics_scalar_into(
     options: &Options,
     out: OutputsMut<'_>,
 ) -> Result<()> {
-    let kernel = Kernel::new(chain, inputs, options.formulation);
-    run_chunks(chain, inputs, options, out, || Scratch::new(chain), |sc, a, b, o| kernel.run(sc, a, b, o))
+    let kernel = Kernel::prepared(chain, inputs, options.formulation);
+    run_chunks(chain, inputs, options, out, || Scratch::new(chain), |sc, a, b, o| kernel.run_unchecked(sc, a, b, o))
 }
 
 /// Check the batch, cut the outputs into chunks of samples and run `kernel` on each, on the

@@ -79,16 +79,18 @@ pub enum Source {
 }
 
 impl Source {
-    /// The label of this source in `chain`, e.g. `muscle:rectus_femoris`.
-    pub fn label(&self, chain: &Chain) -> String {
-        match *self {
-            Source::Gravity(b) => format!("gravity:{}", chain.body_name(b)),
-            Source::Contact(c) => format!("contact:{}", chain.contact_names()[c]),
-            Source::Muscle(m) => format!("muscle:{}", chain.muscle_names()[m]),
-            Source::AngularAcceleration(i) => format!("angular_acceleration:{}", chain.body_name(i)),
-            Source::AngularVelocity(i) => format!("angular_velocity:{}", chain.body_name(i)),
+    /// The label of this source in `chain`, e.g. `muscle:rectus_femoris`, if the chain has
+    /// the body, contact or muscle it names.
+    pub fn label(&self, chain: &Chain) -> Option<String> {
+        Some(match *self {
+            Source::Gravity(b) => format!("gravity:{}", chain.body_name(b)?),
+            Source::Contact(c) => format!("contact:{}", chain.contact_names().get(c)?),
+            Source::Muscle(m) => format!("muscle:{}", chain.muscle_names().get(m)?),
+            Source::AngularAcceleration(0) | Source::AngularVelocity(0) => return None,
+            Source::AngularAcceleration(i) => format!("angular_acceleration:{}", chain.body_name(i)?),
+            Source::AngularVelocity(i) => format!("angular_velocity:{}", chain.body_name(i)?),
             Source::BaseAcceleration => "base_acceleration".to_owned(),
-        }
+        })
     }
 }
 
@@ -107,7 +109,8 @@ pub fn sources(chain: &Chain) -> Vec<Source> {
 
 /// The labels of [`sources`].
 pub fn source_labels(chain: &Chain) -> Vec<String> {
-    sources(chain).iter().map(|s| s.label(chain)).collect()
+    // Every source of `sources(chain)` names a part of `chain`, so each has a label.
+    sources(chain).iter().filter_map(|s| s.label(chain)).collect()
 }
 
 /// Contributions of every source to the selected joints, row-major over samples.

@@ -98,16 +98,39 @@ pub struct Kernel<'c, 'i> {
     chain: &'c Chain,
     inputs: Inputs<'i>,
     formulation: Formulation,
+    n_samples: usize,
 }
 
 impl<'c, 'i> Kernel<'c, 'i> {
-    /// A kernel over validated inputs.
-    pub fn new(chain: &'c Chain, inputs: &Inputs<'i>, formulation: Formulation) -> Self {
-        Kernel { chain, inputs: *inputs, formulation }
+    /// A kernel over a batch, whose shapes and tensions are checked here.
+    pub fn new(chain: &'c Chain, inputs: &Inputs<'i>, formulation: Formulation) -> Result<Self> {
+        let n_samples = inputs.validate(chain)?;
+        Ok(Kernel { chain, inputs: *inputs, formulation, n_samples })
     }
 
-    /// Evaluate samples `start..end`; `out` holds exactly those samples.
-    pub fn run(&self, sc: &mut Scratch, start: usize, end: usize, mut out: OutputsMut<'_>) -> Result<()> {
+    /// A kernel over inputs the caller has validated.
+    pub(crate) fn prepared(chain: &'c Chain, inputs: &Inputs<'i>, formulation: Formulation) -> Self {
+        let n_samples = inputs.theta.len() / chain.n_links();
+        Kernel { chain, inputs: *inputs, formulation, n_samples }
+    }
+
+    /// Evaluate samples `start..end`; `out` holds exactly those samples, `sc` was made for
+    /// this chain (both are checked).
+    pub fn run(&self, sc: &mut Scratch, start: usize, end: usize, out: OutputsMut<'_>) -> Result<()> {
+        let n = self.chain.n_links();
+        crate::batch::check_range(self.n_samples, start, end, sc.u.len() - 2, n)?;
+        out.check(end - start, n)?;
+        self.run_unchecked(sc, start, end, out)
+    }
+
+    /// [`Kernel::run`] on a range and buffers the caller has checked.
+    pub(crate) fn run_unchecked(
+        &self,
+        sc: &mut Scratch,
+        start: usize,
+        end: usize,
+        mut out: OutputsMut<'_>,
+    ) -> Result<()> {
         let mut first_err = None;
         for s in start..end {
             if let Err(e) = self.sample(sc, s) {

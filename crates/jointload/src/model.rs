@@ -302,7 +302,7 @@ impl Chain {
     /// })
     /// .unwrap();
     /// assert_eq!(chain.n_links(), 2);
-    /// assert_eq!(chain.spanned_joints(0), 1..=2);
+    /// assert_eq!(chain.spanned_joints(0), Some(1..=2));
     /// ```
     pub fn new(spec: ChainSpec) -> Result<Chain> {
         if spec.links.is_empty() {
@@ -415,12 +415,11 @@ impl Chain {
     pub fn body_names(&self) -> Vec<&str> {
         std::iter::once(self.base_name()).chain(self.spec.links.iter().map(|l| l.name.as_str())).collect()
     }
-    /// Name of body `i` (0 is the base).
-    pub fn body_name(&self, i: usize) -> &str {
-        if i == 0 {
-            self.base_name()
-        } else {
-            &self.spec.links[i - 1].name
+    /// Name of body `i` (0 is the base), if there is such a body.
+    pub fn body_name(&self, i: usize) -> Option<&str> {
+        match i {
+            0 => Some(self.base_name()),
+            i => self.spec.links.get(i - 1).map(|l| l.name.as_str()),
         }
     }
     /// Muscle names, in input order.
@@ -459,12 +458,10 @@ impl Chain {
     pub fn contact_points(&self) -> &[[f64; 2]] {
         &self.contact_point
     }
-    /// The joints muscle `m` spans (1-based joint numbers; joint `k` is stored at index `k-1`).
-    ///
-    /// # Panics
-    /// If `m >= n_muscles()`; use [`Chain::muscle_index`] to look a muscle up by name.
-    pub fn spanned_joints(&self, m: usize) -> std::ops::RangeInclusive<usize> {
-        self.muscles[m].spanned_joints()
+    /// The joints muscle `m` spans (1-based joint numbers; joint `k` is stored at index `k-1`),
+    /// if there is such a muscle; [`Chain::muscle_index`] looks a muscle up by name.
+    pub fn spanned_joints(&self, m: usize) -> Option<std::ops::RangeInclusive<usize>> {
+        self.muscles.get(m).map(ResolvedMuscle::spanned_joints)
     }
     /// Index of the muscle with this name.
     pub fn muscle_index(&self, name: &str) -> Option<usize> {

@@ -265,18 +265,26 @@ pub struct BlockKernel<'c, 'i> {
     chain: &'c Chain,
     inputs: Inputs<'i>,
     formulation: Formulation,
+    n_samples: usize,
     isa: Isa,
 }
 
 impl<'c, 'i> BlockKernel<'c, 'i> {
-    /// A kernel over validated inputs, with the widest instruction set available.
-    pub fn new(chain: &'c Chain, inputs: &Inputs<'i>, formulation: Formulation) -> Self {
+    /// A kernel over a batch (its shapes and tensions are checked here), with the widest
+    /// instruction set available.
+    pub fn new(chain: &'c Chain, inputs: &Inputs<'i>, formulation: Formulation) -> Result<Self> {
         Self::with_isa(chain, inputs, formulation, Isa::detect())
     }
 
-    /// A kernel with a given instruction set (it must be supported by this CPU: an
-    /// unsupported one falls back to the baseline).
-    pub fn with_isa(chain: &'c Chain, inputs: &Inputs<'i>, formulation: Formulation, isa: Isa) -> Self {
+    /// A kernel with a given instruction set (one this CPU does not support falls back to
+    /// the baseline); the batch's shapes and tensions are checked here.
+    pub fn with_isa(chain: &'c Chain, inputs: &Inputs<'i>, formulation: Formulation, isa: Isa) -> Result<Self> {
+        inputs.validate(chain)?;
+        Ok(Self::prepared(chain, inputs, formulation, isa))
+    }
+
+    /// A kernel over inputs the caller has validated.
+    pub(crate) fn prepared(chain: &'c Chain, inputs: &Inputs<'i>, formulation: Formulation, isa: Isa) -> Self {
         let supported = match isa {
             Isa::Baseline => true,
             #[cfg(target_arch = "x86_64")]
@@ -286,13 +294,29 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         };
-        BlockKernel { chain, inputs: *inputs, formulation, isa: if supported { isa } else { Isa::Baseline } }
+        let n_samples = inputs.theta.len() / chain.n_links();
+        BlockKernel { chain, inputs: *inputs, formulation, isa: if supported { isa } else { Isa::Baseline }, n_samples }
     }
 
-    /// Evaluate samples `start..end`; `out` holds exactly those samples.
+    /// Evaluate samples `start..end`; `out` holds exactly those samples, `sc` was made for
+    /// this chain (both are checked).
     pub fn run(&self, sc: &mut BlockScratch, start: usize, end: usize, out: OutputsMut<'_>) -> Result<()> {
+        let n = self.chain.n_links();
+        crate::batch::check_range(self.n_samples, start, end, sc.u.len() - 2, n)?;
+        out.check(end - start, n)?;
+        self.run_unchecked(sc, start, end, out)
+    }
+
+    /// [`BlockKernel::run`] on a range and buffers the caller has checked.
+    pub(crate) fn run_unchecked(
+        &self,
+        sc: &mut BlockScratch,
+        start: usize,
+        end: usize,
+        out: OutputsMut<'_>,
+    ) -> Result<()> {
         match self.isa {
-            // SAFETY: `with_isa` only keeps an instruction set the CPU was detected to support.
+            // SAFETY: `prepared` only keeps an instruction set the CPU was detected to support.
             #[cfg(target_arch = "x86_64")]
             Isa::Avx512 => unsafe { self.run_avx512(sc, start, end, out) },
             // SAFETY: as above.
