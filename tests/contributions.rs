@@ -115,7 +115,7 @@ proptest! {
                     let check = |parts: &mut dyn Iterator<Item = f64>, total: f64| -> Result<(), TestCaseError> {
                         let (mut sum, mut mag) = (0.0, total.abs());
                         for p in parts { sum += p; mag += p.abs(); }
-                        prop_assert!((sum - total).abs() <= 1e-12 * mag.max(1e-300), "{} vs {}", sum, total);
+                        prop_assert!((sum - total).abs() <= 1e-12 * mag.max(1e-300), "{} vs {} (mag {}, {:?}, joint {})", sum, total, mag, f, k + 1);
                         Ok(())
                     };
                     check(&mut (0..s_count).map(|j| con.joint_torque[row(j)]), tot.joint_torque[s * n + k])?;

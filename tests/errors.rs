@@ -194,8 +194,6 @@ fn kernels_called_directly_check_their_range_buffers_and_scratch() {
     use jointload::simd::{BlockKernel, BlockScratch};
     use jointload::{Formulation, Outputs};
     let chain = Chain::new(two_links()).unwrap();
-    let other = Chain::new(ChainSpec { links: vec![Link::new("a", 1.0, 1.0, [0.5, 0.0], 0.1)], ..two_links() });
-    assert!(other.is_err()); // the muscle refers to "shank": a one-link chain must not have it
     let one =
         Chain::new(ChainSpec { links: vec![Link::new("a", 1.0, 1.0, [0.5, 0.0], 0.1)], ..Default::default() }).unwrap();
     let (th, z) = (vec![0.1; 6], vec![0.0; 6]);

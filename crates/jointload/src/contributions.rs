@@ -395,7 +395,9 @@ impl Kernel<'_> {
         let thdd = &inp.theta_ddot[s * n..(s + 1) * n];
         let mut j = V2::zeros();
         for i in 1..=n {
-            let (sn, cs) = th[i - 1].sin_cos();
+            // The vectorised kernel's sine and cosine, so that positions (and the
+            // contributions built on them) match the totals to the bit.
+            let (sn, cs) = crate::simd::sin_cos_one(th[i - 1]);
             let u = V2::new(cs, sn);
             sc.u[i] = u;
             sc.j[i] = j;

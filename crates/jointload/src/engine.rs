@@ -270,33 +270,36 @@ impl<'c, 'i> Kernel<'c, 'i> {
     fn write(&self, sc: &mut Scratch, o: usize, out: &mut OutputsMut<'_>) {
         let n = self.chain.n_links();
         let l = self.chain.lengths();
-        // prefix[k] = P_k = Σ_{i≤k} D_i.
-        let mut p = V2::zeros();
-        for k in 0..=n {
-            p += sc.d[k];
-            sc.prefix[k] = p;
-        }
-        let total = p;
-        match self.formulation {
+        // The distal form sums from the distal end (S_k = Σ_{i≥k} D_i) and the proximal form
+        // from the base (P_k = Σ_{i≤k} D_i), so that neither picks up rounding from loads it
+        // does not use (the base's, in the distal form).
+        let total = match self.formulation {
             Formulation::Distal => {
                 let mut tau = 0.0;
+                let mut s_next = V2::zeros();
                 for k in (1..=n).rev() {
-                    // S_{k+1} = total − P_k.
-                    let s_next = total - sc.prefix[k];
                     tau += sc.m_own[k] + l[k] * cross(sc.u[k], s_next);
-                    let s_k = total - sc.prefix[k - 1];
+                    let s_k = s_next + sc.d[k];
                     put(sc, out, n, o, k, tau, -s_k);
+                    s_next = s_k;
                 }
+                s_next + sc.d[0]
             }
             Formulation::Proximal => {
+                let mut p = V2::zeros();
+                for k in 0..=n {
+                    p += sc.d[k];
+                    sc.prefix[k] = p;
+                }
                 let mut tau = sc.m_own[n];
                 put(sc, out, n, o, n, tau, sc.prefix[n - 1]);
                 for k in (1..n).rev() {
                     tau += sc.m_own[k] - l[k] * cross(sc.u[k], sc.prefix[k]);
                     put(sc, out, n, o, k, tau, sc.prefix[k - 1]);
                 }
+                p
             }
-        }
+        };
         if let Some(b) = out.force_residual.as_deref_mut() {
             b[2 * o] = -total.x;
             b[2 * o + 1] = -total.y;

@@ -156,6 +156,13 @@ pub fn sin_cos(x: F) -> (F, F) {
     (F(s), F(c))
 }
 
+/// [`sin_cos`] of one number: the same bits as in a lane of the vectorised kernel.
+#[inline]
+pub fn sin_cos_one(x: f64) -> (f64, f64) {
+    let (s, c) = sin_cos(F::splat(x));
+    (s.0[0], c.0[0])
+}
+
 /// A 2-vector of lanes.
 #[derive(Clone, Copy, Debug)]
 struct V {
@@ -510,31 +517,35 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
     fn write(&self, sc: &mut BlockScratch, o0: usize, valid: usize, out: &mut OutputsMut<'_>) {
         let n = self.chain.n_links();
         let l = self.chain.lengths();
-        let mut p = V::zero();
-        for k in 0..=n {
-            p = p.add(sc.d[k]);
-            sc.prefix[k] = p;
-        }
-        let total = p;
-        match self.formulation {
+        // As in the scalar kernel: suffix sums for the distal form, prefix sums for the
+        // proximal one.
+        let total = match self.formulation {
             Formulation::Distal => {
                 let mut tau = F::zero();
+                let mut s_next = V::zero();
                 for k in (1..=n).rev() {
-                    let s_next = total.sub(sc.prefix[k]);
                     tau += sc.m_own[k] + sc.u[k].cross(s_next) * l[k];
-                    let s_k = total.sub(sc.prefix[k - 1]);
+                    let s_k = s_next.add(sc.d[k]);
                     put(sc, out, n, o0, valid, k, tau, V { x: -s_k.x, y: -s_k.y });
+                    s_next = s_k;
                 }
+                s_next.add(sc.d[0])
             }
             Formulation::Proximal => {
+                let mut p = V::zero();
+                for k in 0..=n {
+                    p = p.add(sc.d[k]);
+                    sc.prefix[k] = p;
+                }
                 let mut tau = sc.m_own[n];
                 put(sc, out, n, o0, valid, n, tau, sc.prefix[n - 1]);
                 for k in (1..n).rev() {
                     tau += sc.m_own[k] - sc.u[k].cross(sc.prefix[k]) * l[k];
                     put(sc, out, n, o0, valid, k, tau, sc.prefix[k - 1]);
                 }
+                p
             }
-        }
+        };
         if let Some(b) = out.force_residual.as_deref_mut() {
             for lane in 0..valid {
                 b[2 * (o0 + lane)] = -total.x.0[lane];
