@@ -13,8 +13,10 @@ One process, the same chains and the same seeded states for every tool (SPEC §6
    drifts of the machine hit every tool alike:
 
    * ``jointload 1t`` / ``jointload 2t``: ``chain.inverse_dynamics(theta, theta_dot,
-     theta_ddot, threads=1|2)`` from C-ordered (N, n) float64 inputs, then reading
-     ``.joint_torque`` and ``.joint_force`` (totals only, no contributions);
+     theta_ddot, threads=1|2, outputs=("joint_torque", "joint_force"))`` from C-ordered
+     (N, n) float64 inputs, then reading ``.joint_torque`` and ``.joint_force`` (totals
+     only; builds without ``outputs=`` compute every output);
+   * ``jl 1t all outputs`` (informative): the default call, every output of SPEC §3;
    * ``pin batched 1t``: ``pin.rneaInParallel(1, pool, q, v, a, tau)`` on (n × N)
      column-major matrices (the transposes of C-ordered (N, n) arrays, so no copy), torques
      only;
@@ -69,6 +71,7 @@ from typing import Callable
 import numpy as np
 
 GRAVITY = (0.0, -9.81)
+TOTALS: dict = {}  # keyword arguments of a totals-only jointload call (set in main)
 DEFAULT_NS = (2, 3, 6, 12, 24, 48, 96)
 QUICK_NS = (3, 12)
 HERE = Path(__file__).resolve().parent
@@ -481,6 +484,8 @@ def parse_args() -> argparse.Namespace:
     ap.add_argument("--no-pin", action="store_true", help="do not pin single-thread timings")
     ap.add_argument("--skip", nargs="*", default=[], choices=["pinocchio", "mujoco", "numpy", "jointload"],
                     help="tools to leave out")
+    ap.add_argument("--jointload-build", default=None, metavar="TEXT",
+                    help="what the installed jointload was built from (e.g. a commit), recorded in the report")
     ap.add_argument("--plot", action="store_true", help="write benches/out/scaling.png (needs matplotlib)")
     ap.add_argument("--out", type=Path, default=HERE / "out", help="output directory (default benches/out)")
     args = ap.parse_args()
@@ -552,7 +557,8 @@ def main() -> None:
         f"CPU: {cpu_model()} ({n_cpus} logical CPUs, affinity {mask}; {simd_flags()}; {cache_sizes()})",
         f"Memory: {mem_total_gib():.1f} GiB; {platform.system()} {platform.release()}",
         f"Python {platform.python_version()}, numpy {np.__version__}, jointload {jl.__version__} "
-        f"(git {git_head()}, {Path(jl.__file__).parent})"
+        f"({'built from ' + args.jointload_build if args.jointload_build else 'repository at git ' + git_head()}, "
+        f"{Path(jl.__file__).parent})"
         + (f", Pinocchio {pin.__version__}" if pin is not None else "")
         + (f", MuJoCo {mujoco.__version__}" if mujoco is not None else ""),
         f"Pinning: {'single-thread timings on CPU %d (sched_setaffinity, as taskset -c %d)' % (args.cpu, args.cpu) if aff.ok else 'none'}; "
@@ -575,6 +581,17 @@ def main() -> None:
     z = np.zeros((64, 2))
     warm.inverse_dynamics(z, z, z, threads=2)
     warm.inverse_dynamics(z, z, z, threads=1)
+    # Totals only (SPEC §6) through `outputs=` where this jointload has it; older builds
+    # always return every output.
+    global TOTALS
+    try:
+        warm.inverse_dynamics(z, z, z, threads=1, outputs=("joint_torque", "joint_force"))
+        TOTALS = {"outputs": ("joint_torque", "joint_force")}
+        machine.append("jointload timed with outputs=(\"joint_torque\", \"joint_force\") (totals only)")
+    except TypeError:
+        TOTALS = {}
+        machine.append("jointload has no outputs= argument: timed with every output computed")
+    print(machine[-1])
 
     rows = []
     overheads = {}
@@ -605,6 +622,11 @@ def main() -> None:
         ref2 = chain.inverse_dynamics(theta[sub], theta_dot[sub], theta_ddot[sub], threads=2)
         if not (np.array_equal(ref2.joint_torque, tau_jl) and np.array_equal(ref2.joint_force, phi_jl)):
             die(f"n={n}: jointload threads=2 differs from threads=1")
+        if TOTALS:
+            ref3 = chain.inverse_dynamics(theta[sub], theta_dot[sub], theta_ddot[sub], threads=1, **TOTALS)
+            if not (np.array_equal(ref3.joint_torque, tau_jl) and np.array_equal(ref3.joint_force, phi_jl)):
+                die(f"n={n}: jointload with {TOTALS} differs from the default call")
+            del ref3
         if use_numpy:
             tau_np, phi_np = numpy_inverse_dynamics(p, theta[sub], theta_dot[sub], theta_ddot[sub])
             e1, e2 = rel_err(tau_np, tau_jl), rel_err(phi_np, phi_jl)
@@ -666,14 +688,19 @@ def main() -> None:
         timers: list[Timer] = []
         fast, slow = args.repeats, min(3, args.repeats)
 
-        def jl_call(threads: int, th=theta, td=theta_dot, tdd=theta_ddot):
+        def jl_call(threads: int, totals: bool = True, th=theta, td=theta_dot, tdd=theta_ddot):
+            kw = TOTALS if totals else {}
+
             def f():
-                r = chain.inverse_dynamics(th, td, tdd, threads=threads)
+                r = chain.inverse_dynamics(th, td, tdd, threads=threads, **kw)
                 return r, r.joint_torque, r.joint_force
             return f
 
         timers.append(Timer("jointload 1t", jl_call(1), big_n, fast, 1))
         timers.append(Timer("jointload 2t", jl_call(2), big_n, fast, 2))
+        if TOTALS:
+            # informative: the default call, which returns every output of SPEC §3
+            timers.append(Timer("jl 1t all outputs", jl_call(1, totals=False), big_n, slow, 1))
         floor_out = np.empty_like(x)
         np.copyto(floor_out, x)  # touch every page once
         timers.append(Timer("floor", lambda out=floor_out, src=x: np.copyto(out, src), big_n, fast, 1))
@@ -738,6 +765,8 @@ def main() -> None:
         aff.single()
         oh = {}
         oh["jl ()"] = per_call_us(lambda: chain.inverse_dynamics(*one, threads=1), 20000)
+        if TOTALS:
+            oh["jl () totals"] = per_call_us(lambda: chain.inverse_dynamics(*one, threads=1, **TOTALS), 20000)
         one2 = tuple(a[None, :] for a in one)
         oh["jl (1,n)"] = per_call_us(lambda: chain.inverse_dynamics(*one2, threads=1), 20000)
         oh["jl (1,n) t=None"] = per_call_us(lambda: chain.inverse_dynamics(*one2), 5000)
@@ -761,7 +790,7 @@ def main() -> None:
     # ---------------- report ----------------
     busy_after = cpu_busy()
     machine.append(f"Load after the run: {busy_after:.0%} of all CPUs busy (over 1 s)")
-    cols = ["jointload 1t", "jointload 2t", "pin batched 1t", "pin rnea loop", "mujoco loop", "numpy",
+    cols = ["jointload 1t", "jointload 2t", "jl 1t all outputs", "pin batched 1t", "pin rnea loop", "mujoco loop", "numpy",
             "floor", "floor+alloc"]
     cols = [c for c in cols if any(c in r["res"] for r in rows)]
     header = ["n", "N"] + [f"{c}" for c in cols] + [
@@ -848,7 +877,8 @@ def main() -> None:
         *[f"- NOTE: {m}" for m in notes],
         "",
         "ns per sample, best of repeats, float64, C-ordered (N, n) inputs; jointload: totals "
-        "(joint_torque and joint_force) through Python; Pinocchio/MuJoCo: torques only; floor: "
+        "(joint_torque and joint_force) through Python (jl 1t all outputs: the default call, every output "
+        "of SPEC §3); Pinocchio/MuJoCo: torques only; floor: "
         "copying 3n doubles in and 3n out per sample into a preallocated buffer (floor+alloc: into a fresh array). "
         "others' load: share of all CPUs used by other processes during that n's timings (should be ~0 %).",
         "",
@@ -858,8 +888,8 @@ def main() -> None:
         "",
         counts_table,
         "",
-        "Per-call cost of one sample, µs (min over batches; jl (): batch shape (), jl (1,n): one row; "
-        "t=None: all cores):",
+        "Per-call cost of one sample, µs (min over batches; jl (): batch shape (), every output; "
+        "jl () totals: outputs=(joint_torque, joint_force); jl (1,n): one row; t=None: all cores):",
         "",
         oh_table,
         "",

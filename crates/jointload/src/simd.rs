@@ -27,7 +27,7 @@ pub const LANES: usize = 4;
 
 /// One value per lane.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(64))]
+#[repr(C, align(32))]
 pub struct F(pub [f64; LANES]);
 
 macro_rules! lanewise {
