@@ -23,10 +23,10 @@
 //!   body b: a weight, a contact, the own-link part of a θ̈_i or θ̇_i² term, the base's part of
 //!   the base acceleration. At joint k (Eqs. 9, 23 and 10, 24 with one load):
 //!
-//!   $$\vec\Phi^{dist}_{k-1,k} = -\mathbf 1_{k \le b}\,\vec D,\quad
-//!   \tau^{dist}_k = \mathbf 1_{k \le b}\,\big(M + (J_b - J_k)\times\vec D\big),$$
-//!   $$\vec\Phi^{prox}_{k-1,k} = \mathbf 1_{b < k}\,\vec D,\quad
-//!   \tau^{prox}_k = \mathbf 1_{k \le b}\,M - (J_n - J_{\max(k,b)})\times\vec D;$$
+//!   $$\vec\Phi^{dist}_{k-1,k} = -\mathbf 1_{k \le b}\\,\vec D,\quad
+//!   \tau^{dist}_k = \mathbf 1_{k \le b}\\,\big(M + (J_b - J_k)\times\vec D\big),$$
+//!   $$\vec\Phi^{prox}_{k-1,k} = \mathbf 1_{b < k}\\,\vec D,\quad
+//!   \tau^{prox}_k = \mathbf 1_{k \le b}\\,M - (J_n - J_{\max(k,b)})\times\vec D;$$
 //!
 //! * a **uniform acceleration** $\vec A$ of every body $j \ge q$ (load $m_j\vec A$ at $C_j$): what
 //!   θ̈_i ($\vec A = \ddot\theta_i l_i \hat w_i$, q = i+1), θ̇_i² ($\vec A = -\dot\theta_i^2 l_i \hat u_i$,
@@ -35,7 +35,7 @@
 //!
 //!   $$\vec\Phi^{dist}_{k-1,k} = -\mu_p\vec A,\quad
 //!   \tau^{dist}_k = (\vec c_p - \mu_p J_k)\times\vec A,$$
-//!   $$\vec\Phi^{prox}_{k-1,k} = \mathbf 1_{k > q}\,(\mu_q - \mu_k)\vec A,\quad
+//!   $$\vec\Phi^{prox}_{k-1,k} = \mathbf 1_{k > q}\\,(\mu_q - \mu_k)\vec A,\quad
 //!   \tau^{prox}_k = \tau^{dist}_k - (J_n - J_k)\times\mu_q\vec A.$$
 //!
 //! Muscles act only through Eqs. (12) and (22): a muscle contributes its distal-end force

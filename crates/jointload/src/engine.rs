@@ -3,7 +3,7 @@
 //!
 //! With the per-body load
 //!
-//! $$\vec D_i = m_i\,\vec a_{C_i} - m_i\,\vec g - \sum_{c \in i} \vec R_c \qquad (i = 0..n,\ \vec a_{C_0} = 0)$$
+//! $$\vec D_i = m_i\\,\vec a_{C_i} - m_i\\,\vec g - \sum_{c \in i} \vec R_c \qquad (i = 0..n,\ \vec a_{C_0} = 0)$$
 //!
 //! and its suffix and prefix sums $\vec S_k = \sum_{i \ge k} \vec D_i$ and
 //! $\vec P_k = \sum_{i \le k} \vec D_i$, the joint forces are

@@ -34,9 +34,9 @@
 //! $\hat u_{C_i} = (\cos(\theta_i + \varepsilon_{C_i}), \sin(\theta_i + \varepsilon_{C_i}))$, and
 //! $I_{J_i} = I_{C_i} + m_i l_{C_i}^2$. A contact force $\vec R$ on link `i` applied at `P` has
 //! `l_R = |J_i P|`, `ε_R` the angle of `J_i P` from `û_i` and `γ_R` the angle of $\vec R$
-//! from `û_i`; its moment about `J_i` is $R\, l_R \sin(\gamma_R - \varepsilon_R)$. A muscle
+//! from `û_i`; its moment about `J_i` is $R\\, l_R \sin(\gamma_R - \varepsilon_R)$. A muscle
 //! `m` joining bodies `j_1 < j_2` with tension `T` pulls each end toward the other:
-//! $\vec F^m_{j_2 j_1} = T\,\widehat{P^m_{j_2 j_1} P^m_{j_1 j_2}}$ on `j_2`, and
+//! $\vec F^m_{j_2 j_1} = T\\,\widehat{P^m_{j_2 j_1} P^m_{j_1 j_2}}$ on `j_2`, and
 //! $\vec F^m_{j_1 j_2} = -\vec F^m_{j_2 j_1}$ on `j_1`.
 //!
 //! # How the printed equations are read (generalisations and slips)
@@ -46,7 +46,7 @@
 //!   use $m_i\vec g$ as printed. The moment equations print the weight terms as
 //!   `m g l cos φ`, which assumes $\vec g = (0, -g)$; with $\vec g = |\vec g|(\cos\gamma_g,
 //!   \sin\gamma_g)$ each `g cos φ` is written here as
-//!   $$g\cos\varphi \;\to\; -|\vec g|\,\sin(\gamma_g - \varphi)$$
+//!   $$g\cos\varphi \\;\to\\; -|\vec g|\\,\sin(\gamma_g - \varphi)$$
 //!   ([`State::g_cos`]): minus $(\hat e_\varphi \times \vec g)\cdot\hat k$, the moment of the
 //!   weight per unit mass and unit lever along $\hat e_\varphi = (\cos\varphi, \sin\varphi)$.
 //!   It reduces to `g cos φ` for $\gamma_g = -\pi/2$.
@@ -72,10 +72,10 @@
 //! **Eqs. (2), (3)** — joint force from the force equations of the distal links or of the
 //! proximal bodies, $k = 0..n-1$ ([`eq02`], [`eq03`]):
 //! $$\vec\Phi_{k,k+1} = \sum_{i=k+1}^{n}(m_i\vec g + \vec R_i) - \sum_{i=k+1}^{n} m_i\vec a_{C_i}
-//!   {}+ \sum_{\substack{j_2=k+1\\(j_2\le n)}}^{k+n_s}\ \sum_{\substack{j_1=j_2-n_s\\(j_1\ge 0)}}^{k}
+//!   {}+ \sum_{\substack{j_2=k+1\\\\(j_2\le n)}}^{k+n_s}\ \sum_{\substack{j_1=j_2-n_s\\\\(j_1\ge 0)}}^{k}
 //!   \Big(\sum_m \vec F^m_{j_2 j_1}\Big)$$
 //! $$\vec\Phi_{k,k+1} = -\sum_{i=0}^{k}(m_i\vec g + \vec R_i) + \sum_{i=0}^{k} m_i\vec a_{C_i}
-//!   {}+ \sum_{\substack{j_2=k+1\\(j_2\le n)}}^{k+n_s}\ \sum_{\substack{j_1=j_2-n_s\\(j_1\ge 0)}}^{k}
+//!   {}+ \sum_{\substack{j_2=k+1\\\\(j_2\le n)}}^{k+n_s}\ \sum_{\substack{j_1=j_2-n_s\\\\(j_1\ge 0)}}^{k}
 //!   \Big(\sum_m \vec F^m_{j_2 j_1}\Big)$$
 //!
 //! **Eq. (4)** — whole-system force balance; [`eq04_residual`] returns its residual
@@ -122,8 +122,8 @@
 //!
 //! **Eq. (12)** — resultant of the muscles spanning joint `k+1`, on their distal ends,
 //! $k = 0..n-1$ ([`eq12`]):
-//! $$\vec F^M_{k,k+1} = \sum_{\substack{j_2=k+1\\(j_2\le n)}}^{k+n_s}\
-//!   \sum_{\substack{j_1=j_2-n_s\\(j_1\ge 0)}}^{k}\Big(\sum_m \vec F^m_{j_2 j_1}\Big)$$
+//! $$\vec F^M_{k,k+1} = \sum_{\substack{j_2=k+1\\\\(j_2\le n)}}^{k+n_s}\
+//!   \sum_{\substack{j_1=j_2-n_s\\\\(j_1\ge 0)}}^{k}\Big(\sum_m \vec F^m_{j_2 j_1}\Big)$$
 //!
 //! **Eq. (13)** — moment equation of link `n` about `J_n`, solved for the required `τ_n`
 //! ([`eq13`]; its muscle side is [`eq13_muscle_side`]):
@@ -139,7 +139,7 @@
 //! $$\vec{J_kJ_{k+1}}\times\sum_{i=k+1}^{n} m_i\vec a_{C_i}\cdot\hat k
 //!   = l_k\Big(\sum_{j=k+1}^{n} m_j\Big)\sum_{i=0}^{k-1} l_i\big[\ddot\theta_i\cos(\theta_k-\theta_i) + \dot\theta_i^2\sin(\theta_k-\theta_i)\big]
 //!   {}+ \Big(\sum_{j=k+1}^{n} m_j\Big) l_k^2\ddot\theta_k$$
-//! $$\quad + (1-\delta_{k,n-1})\, l_k\sum_{i=k+1}^{n-1}\Big(\sum_{j=i+1}^{n} m_j\Big) l_i\big[\ddot\theta_i\cos(\theta_i-\theta_k) - \dot\theta_i^2\sin(\theta_i-\theta_k)\big]
+//! $$\quad + (1-\delta_{k,n-1})\\, l_k\sum_{i=k+1}^{n-1}\Big(\sum_{j=i+1}^{n} m_j\Big) l_i\big[\ddot\theta_i\cos(\theta_i-\theta_k) - \dot\theta_i^2\sin(\theta_i-\theta_k)\big]
 //!   {}+ l_k\sum_{i=k+1}^{n} m_i l_{C_i}\big[\ddot\theta_i\cos(\theta_i+\varepsilon_{C_i}-\theta_k) - \dot\theta_i^2\sin(\theta_i+\varepsilon_{C_i}-\theta_k)\big]$$
 //! $$\vec{J_kJ_{k+1}}\times\sum_{i=0}^{k} m_i\vec a_{C_i}\cdot\hat k
 //!   = l_k\sum_{i=0}^{k-1}\Big(\sum_{j=i+1}^{k} m_j\Big) l_i\big[\ddot\theta_i\cos(\theta_k-\theta_i) + \dot\theta_i^2\sin(\theta_k-\theta_i)\big]
@@ -159,24 +159,24 @@
 //!
 //! **Eq. (22)** — moment about `J_k` of the muscles spanning joint `k`, on their distal ends,
 //! `k = 1..n` ([`eq22`]):
-//! $$\tau_k = \sum_{\substack{j_2=k\\(j_2\le n)}}^{k+n_s-1}\ \sum_{\substack{j_1=j_2-n_s\\(j_1\ge 0)}}^{k-1}
+//! $$\tau_k = \sum_{\substack{j_2=k\\\\(j_2\le n)}}^{k+n_s-1}\ \sum_{\substack{j_1=j_2-n_s\\\\(j_1\ge 0)}}^{k-1}
 //!   \Big(\sum_m \vec{J_kP^m_{j_2j_1}}\times\vec F^m_{j_2j_1}\Big)\cdot\hat k$$
 //!
 //! **Eq. (23)** — required torque, distal data, $k^* = 1..n$ ([`eq23`]):
 //! $$\begin{aligned}\tau_{k^*} ={}& \sum_{k=k^*}^{n}\big[m_k g l_{C_k}\cos(\theta_k+\varepsilon_{C_k}) - R_k l_{R_k}\sin(\gamma_{R_k}-\varepsilon_{R_k}) - C_k\big]
-//!   {}+ \sum_{k=k^*}^{n-1}\sum_{i=k+1}^{n}\big[m_i g l_k\cos\theta_k - R_i l_k\sin(\gamma_{R_i}+\theta_i-\theta_k)\big]\\
+//!   {}+ \sum_{k=k^*}^{n-1}\sum_{i=k+1}^{n}\big[m_i g l_k\cos\theta_k - R_i l_k\sin(\gamma_{R_i}+\theta_i-\theta_k)\big]\\\\
 //!  &+ \sum_{k=k^*}^{n} m_k l_{C_k}\sum_{i=0}^{k-1} l_i\big[\ddot\theta_i\cos(\theta_k+\varepsilon_{C_k}-\theta_i) + \dot\theta_i^2\sin(\theta_k+\varepsilon_{C_k}-\theta_i)\big]
-//!   {}+ \sum_{k=k^*}^{n-1} l_k\Big(\sum_{j=k+1}^{n} m_j\Big)\sum_{i=0}^{k-1} l_i\big[\ddot\theta_i\cos(\theta_k-\theta_i) + \dot\theta_i^2\sin(\theta_k-\theta_i)\big]\\
-//!  &+ \sum_{k=k^*}^{n-1}\Big(I_{J_k} + \sum_{j=k+1}^{n} m_j\, l_k^2\Big)\ddot\theta_k + I_{J_n}\ddot\theta_n
-//!   {}+ \sum_{k=k^*}^{n-1}(1-\delta_{k,n-1})\, l_k\sum_{i=k+1}^{n-1}\Big(\sum_{j=i+1}^{n} m_j\Big) l_i\big[\ddot\theta_i\cos(\theta_i-\theta_k) - \dot\theta_i^2\sin(\theta_i-\theta_k)\big]\\
+//!   {}+ \sum_{k=k^*}^{n-1} l_k\Big(\sum_{j=k+1}^{n} m_j\Big)\sum_{i=0}^{k-1} l_i\big[\ddot\theta_i\cos(\theta_k-\theta_i) + \dot\theta_i^2\sin(\theta_k-\theta_i)\big]\\\\
+//!  &+ \sum_{k=k^*}^{n-1}\Big(I_{J_k} + \sum_{j=k+1}^{n} m_j\\, l_k^2\Big)\ddot\theta_k + I_{J_n}\ddot\theta_n
+//!   {}+ \sum_{k=k^*}^{n-1}(1-\delta_{k,n-1})\\, l_k\sum_{i=k+1}^{n-1}\Big(\sum_{j=i+1}^{n} m_j\Big) l_i\big[\ddot\theta_i\cos(\theta_i-\theta_k) - \dot\theta_i^2\sin(\theta_i-\theta_k)\big]\\\\
 //!  &+ \sum_{k=k^*}^{n-1} l_k\sum_{i=k+1}^{n} m_i l_{C_i}\big[\ddot\theta_i\cos(\theta_i+\varepsilon_{C_i}-\theta_k) - \dot\theta_i^2\sin(\theta_i+\varepsilon_{C_i}-\theta_k)\big]\end{aligned}$$
 //!
 //! **Eq. (24)** — required torque, proximal force sums, $k^* = 1..n$ ([`eq24`]):
 //! $$\begin{aligned}\tau_{k^*} ={}& \sum_{k=k^*}^{n}\big[m_k g l_{C_k}\cos(\theta_k+\varepsilon_{C_k}) - R_k l_{R_k}\sin(\gamma_{R_k}-\varepsilon_{R_k}) - C_k\big]
-//!   {}- \sum_{k=k^*}^{n-1}\sum_{i=0}^{k}\big[m_i g l_k\cos\theta_k - R_i l_k\sin(\gamma_{R_i}+\theta_i-\theta_k)\big]\\
-//!  &+ \sum_{k=k^*}^{n} m_k l_{C_k}\sum_{i=0}^{k-1} l_i\big[\ddot\theta_i\cos(\theta_k+\varepsilon_{C_k}-\theta_i) + \dot\theta_i^2\sin(\theta_k+\varepsilon_{C_k}-\theta_i)\big]\\
+//!   {}- \sum_{k=k^*}^{n-1}\sum_{i=0}^{k}\big[m_i g l_k\cos\theta_k - R_i l_k\sin(\gamma_{R_i}+\theta_i-\theta_k)\big]\\\\
+//!  &+ \sum_{k=k^*}^{n} m_k l_{C_k}\sum_{i=0}^{k-1} l_i\big[\ddot\theta_i\cos(\theta_k+\varepsilon_{C_k}-\theta_i) + \dot\theta_i^2\sin(\theta_k+\varepsilon_{C_k}-\theta_i)\big]\\\\
 //!  &- \sum_{k=k^*}^{n-1} l_k\sum_{i=0}^{k-1}\Big(\sum_{j=i+1}^{k} m_j\Big) l_i\big[\ddot\theta_i\cos(\theta_k-\theta_i) + \dot\theta_i^2\sin(\theta_k-\theta_i)\big]
-//!   {}+ \sum_{k=k^*}^{n} I_{J_k}\ddot\theta_k\\
+//!   {}+ \sum_{k=k^*}^{n} I_{J_k}\ddot\theta_k\\\\
 //!  &- \sum_{k=k^*}^{n-1} l_k\sum_{i=1}^{k} m_i l_{C_i}\big[\ddot\theta_i\cos(\theta_k-\theta_i-\varepsilon_{C_i}) + \dot\theta_i^2\sin(\theta_k-\theta_i-\varepsilon_{C_i})\big]\end{aligned}$$
 //!
 //! **Appendix A** — Eqs. (13) and (23) written out for `n = 2` and `n = 3`
@@ -187,7 +187,7 @@
 //! and, for slender rods in relative joint angles $\alpha$ ($\theta_k = \sum_{i\le k}\alpha_i$),
 //! the joint-space equations they reduce to ([`textbook_two_link`], [`textbook_three_link`]):
 //! $$\tau_2 = [I_2 + m_2(c_2^2 + l_1c_2\cos\alpha_2)]\ddot\alpha_1 + (I_2 + m_2c_2^2)\ddot\alpha_2
-//!   {}+ m_2 l_1 c_2\sin\alpha_2\,\dot\alpha_1^2 + m_2 g c_2\cos(\alpha_1+\alpha_2).$$
+//!   {}+ m_2 l_1 c_2\sin\alpha_2\\,\dot\alpha_1^2 + m_2 g c_2\cos(\alpha_1+\alpha_2).$$
 
 use nalgebra::Vector2;
 
@@ -1209,7 +1209,7 @@ pub struct SlenderLink {
 ///   {}+ [I_2 + m_2(c_2^2 + l_1c_2\cos\alpha_2)]\ddot\alpha_2 - m_2l_1c_2\sin\alpha_2(2\dot\alpha_1\dot\alpha_2 + \dot\alpha_2^2)
 ///   {}+ (m_1c_1 + m_2l_1)g\cos\alpha_1 + m_2c_2g\cos(\alpha_1+\alpha_2)$$
 /// $$\tau_2 = [I_2 + m_2(c_2^2 + l_1c_2\cos\alpha_2)]\ddot\alpha_1 + (I_2 + m_2c_2^2)\ddot\alpha_2
-///   {}+ m_2l_1c_2\sin\alpha_2\,\dot\alpha_1^2 + m_2c_2g\cos(\alpha_1+\alpha_2)$$
+///   {}+ m_2l_1c_2\sin\alpha_2\\,\dot\alpha_1^2 + m_2c_2g\cos(\alpha_1+\alpha_2)$$
 pub fn textbook_two_link(
     links: &[SlenderLink; 2],
     g: f64,
