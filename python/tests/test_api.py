@@ -267,6 +267,25 @@ def test_bad_options_raise_input_error_naming_the_option(kw, argument) -> None:
     assert isinstance(info.value, ValueError)
 
 
+def test_booleans_are_not_thread_counts_or_joint_numbers() -> None:
+    inputs = leg_inputs(np.random.default_rng(0), (4,))
+    with pytest.raises(TypeError, match=r"^threads:"):
+        call(leg(), inputs, threads=True)
+    with pytest.raises(TypeError, match=r"^joints:"):
+        call(leg(), inputs, contributions=True, joints=[True])
+
+
+def test_running_out_of_memory_is_not_reported_as_bad_input() -> None:
+    class Huge:
+        def __array__(self, dtype=None, copy=None):
+            raise MemoryError("Unable to allocate 14.6 TiB")
+
+    inputs = leg_inputs(np.random.default_rng(0), (4,))
+    inputs["theta"] = Huge()
+    with pytest.raises(MemoryError):
+        call(leg(), inputs)
+
+
 def test_non_numeric_input_raises_input_error_naming_the_argument() -> None:
     inputs = leg_inputs(np.random.default_rng(0), (2,))
     inputs["contact_moments"] = [["a", "b", "c"], ["d", "e", "f"]]

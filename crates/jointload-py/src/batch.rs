@@ -100,6 +100,10 @@ pub(crate) fn as_f64_array<'py>(
     kwargs.set_item("dtype", numpy::dtype::<f64>(py))?;
     kwargs.set_item("order", "C")?;
     let converted = np.call_method("asarray", (obj,), Some(&kwargs)).map_err(|e| {
+        // Running out of memory is not bad input: let it through as it is.
+        if e.is_instance_of::<pyo3::exceptions::PyMemoryError>(py) {
+            return e;
+        }
         let err = InputError::new_err(format!(
             "{argument}: expected an array-like of real numbers, found {} ({})",
             type_name(obj),
@@ -138,6 +142,10 @@ fn parse_threads(threads: Option<&Bound<'_, PyAny>>) -> PyResult<Parallelism> {
         return Ok(Parallelism::AllCores);
     }
     let expected = || format!("None or an integer in 1..={MAX_THREADS}");
+    // bool is an int subclass in Python; threads=True is almost surely a mistake.
+    if t.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(PyTypeError::new_err(format!("threads: expected None or an int, found {}", type_name(t))));
+    }
     let k = match t.extract::<i64>() {
         Ok(k) => k,
         Err(_) => match t.extract::<f64>() {
@@ -205,6 +213,12 @@ pub(crate) fn joint_number(chain: &Chain, obj: &Bound<'_, PyAny>, argument: &str
             }
             None => Err(invalid_option(argument, &expected(), format!("{s:?}"))),
         };
+    }
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(PyTypeError::new_err(format!(
+            "{argument}: expected a joint number (int) or a link name (str), found {}",
+            type_name(obj)
+        )));
     }
     match obj.extract::<i64>() {
         Ok(k) => usize::try_from(k)
