@@ -918,7 +918,7 @@ def main() -> None:
             pts = [(r["n"], r["res"][c]) for r in rows if c in r["res"]]
             if pts:
                 ax.plot(*zip(*pts), marker="o", label=c,
-                        linestyle="--" if c.startswith("floor") else "-")
+                        linestyle="--" if c.startswith("floor") else ":" if c == "jl 1t all outputs" else "-")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("links n")
@@ -929,7 +929,7 @@ def main() -> None:
         ax.grid(True, which="both", alpha=0.3)
         ax.set_title(f"Inverse dynamics of a planar n-link chain\n{cpu_model()}, N up to {max(r['N'] for r in rows):,}",
                      fontsize=10)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=8, loc="upper left", ncol=2)
         fig.tight_layout()
         fig.savefig(args.out / "scaling.png", dpi=120)
         print(f"wrote {args.out / 'scaling.png'}")
