@@ -401,8 +401,16 @@ pub(crate) fn thread_count(p: Parallelism) -> Result<usize> {
     }
 }
 
-/// Check a kernel call's sample range and scratch against its validated batch.
-pub(crate) fn check_range(n_samples: usize, start: usize, end: usize, scratch_links: usize, n: usize) -> Result<()> {
+/// Check a public kernel call against its validated batch: the sample range, the scratch's
+/// chain and the output buffers (which hold exactly the samples of the range).
+pub(crate) fn check_run(
+    n_samples: usize,
+    start: usize,
+    end: usize,
+    scratch_links: usize,
+    n: usize,
+    out: &OutputsMut<'_>,
+) -> Result<()> {
     if start > end || end > n_samples {
         return Err(Error::Shape {
             argument: "start..end".into(),
@@ -417,7 +425,7 @@ pub(crate) fn check_range(n_samples: usize, start: usize, end: usize, scratch_li
             found: format!("scratch for {scratch_links} links"),
         });
     }
-    Ok(())
+    out.check(end - start, n)
 }
 
 /// How many thread pools of distinct sizes are kept alive between calls.

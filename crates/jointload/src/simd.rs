@@ -309,8 +309,7 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
     /// this chain (both are checked).
     pub fn run(&self, sc: &mut BlockScratch, start: usize, end: usize, out: OutputsMut<'_>) -> Result<()> {
         let n = self.chain.n_links();
-        crate::batch::check_range(self.n_samples, start, end, sc.u.len() - 2, n)?;
-        out.check(end - start, n)?;
+        crate::batch::check_run(self.n_samples, start, end, sc.u.len() - 2, n, &out)?;
         self.run_unchecked(sc, start, end, out)
     }
 
