@@ -16,7 +16,14 @@ One process, the same chains and the same seeded states for every tool (SPEC §6
      theta_ddot, threads=1|2, outputs=("joint_torque", "joint_force"))`` from C-ordered
      (N, n) float64 inputs, then reading ``.joint_torque`` and ``.joint_force`` (totals
      only; builds without ``outputs=`` compute every output);
+   * ``jl 1t out=`` / ``jl 2t out=``: the same call writing into preallocated, already-touched
+     output arrays (``out={"joint_torque": ..., "joint_force": ...}``), as a loop over many
+     batches would, and as the Rust bench does;
    * ``jl 1t all outputs`` (informative): the default call, every output of SPEC §3;
+   * ``rust 1t`` / ``rust 2t``: the Rust kernel alone, ``examples/profile_totals`` (built with
+     ``cargo build --release`` unless ``--no-rust``), run as a subprocess right after the
+     Python timings of that n, on the same CPU: kinematics-only chains of the same n from its
+     own seed (the cost does not depend on the values), the same N, outputs preallocated;
    * ``pin batched 1t``: ``pin.rneaInParallel(1, pool, q, v, a, tau)`` on (n × N)
      column-major matrices (the transposes of C-ordered (N, n) arrays, so no copy), torques
      only;
@@ -58,9 +65,12 @@ from __future__ import annotations
 
 import argparse
 import gc
+import json
 import math
 import os
 import platform
+import re
+import shutil
 import subprocess
 import sys
 import time
@@ -72,9 +82,11 @@ import numpy as np
 
 GRAVITY = (0.0, -9.81)
 TOTALS: dict = {}  # keyword arguments of a totals-only jointload call (set in main)
+OUT_OK = False  # whether this jointload has out= (set in main)
 DEFAULT_NS = (2, 3, 6, 12, 24, 48, 96)
 QUICK_NS = (3, 12)
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
 
 
 def die(msg: str) -> None:
@@ -467,6 +479,36 @@ def per_call_us(fn: Callable[[], object], calls: int) -> tuple[float, float]:
 # --------------------------------------------------------------------------------------
 
 
+def build_rust() -> Path | None:
+    """Build examples/profile_totals in release mode; None (with a note) without cargo."""
+    cargo = shutil.which("cargo")
+    if cargo is None:
+        print("NOTE: no cargo on PATH: the Rust kernel is not timed")
+        return None
+    print("building the Rust kernel (cargo build --release --example profile_totals) ...")
+    sys.stdout.flush()
+    r = subprocess.run([cargo, "build", "--release", "--example", "profile_totals"], cwd=ROOT,
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if r.returncode != 0:
+        die("cargo build --release --example profile_totals failed:\n" + r.stdout[-3000:])
+    meta = subprocess.run([cargo, "metadata", "--format-version", "1", "--no-deps"], cwd=ROOT,
+                          stdout=subprocess.PIPE, text=True, check=True)
+    exe = Path(json.loads(meta.stdout)["target_directory"]) / "release" / "examples" / "profile_totals"
+    if not exe.exists():
+        die(f"built the Rust kernel but found no {exe}")
+    return exe
+
+
+def run_rust(exe: Path, n: int, big_n: int, repeats: int, threads: int) -> float:
+    """Best ns/sample of the Rust kernel over `repeats` (it inherits this thread's affinity)."""
+    r = subprocess.run([str(exe), str(n), str(big_n), str(repeats), str(threads)], stdout=subprocess.PIPE,
+                       text=True, check=True)
+    m = re.search(r"best ([0-9.]+) ns/sample", r.stdout)
+    if m is None:
+        die(f"unexpected output from {exe.name}: {r.stdout!r}")
+    return float(m.group(1))
+
+
 def parse_args() -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -486,6 +528,7 @@ def parse_args() -> argparse.Namespace:
                     help="tools to leave out")
     ap.add_argument("--jointload-build", default=None, metavar="TEXT",
                     help="what the installed jointload was built from (e.g. a commit), recorded in the report")
+    ap.add_argument("--no-rust", action="store_true", help="do not build and time the Rust kernel (examples/profile_totals)")
     ap.add_argument("--plot", action="store_true", help="write benches/out/scaling.png (needs matplotlib)")
     ap.add_argument("--out", type=Path, default=HERE / "out", help="output directory (default benches/out)")
     args = ap.parse_args()
@@ -592,14 +635,24 @@ def main() -> None:
         TOTALS = {}
         machine.append("jointload has no outputs= argument: timed with every output computed")
     print(machine[-1])
+    global OUT_OK
+    try:
+        warm.inverse_dynamics(z, z, z, threads=1, outputs=("joint_torque",), out={"joint_torque": np.empty((64, 2))})
+        OUT_OK = True
+    except TypeError:
+        OUT_OK = False
+    rust = None if args.no_rust or "jointload" in args.skip else build_rust()
+    if rust is not None:
+        machine.append(f"Rust kernel: {rust.relative_to(ROOT)} (cargo build --release --example profile_totals)")
 
     rows = []
     overheads = {}
     for n in args.n:
         p = make_chain(n, args.seed)
         # bytes per sample: 3n inputs + jointload's outputs (it returns all 8 output arrays,
-        # 11n + 2 doubles, and keeps a copy of theta: n doubles) + the floor's copy (3n).
-        per_sample_bytes = 8 * (3 * n + 12 * n + 2 + 3 * n)
+        # 11n + 2 doubles, and keeps a copy of theta: n doubles) + the floor's copy (3n) + the
+        # out= buffers (3n).
+        per_sample_bytes = 8 * (3 * n + 12 * n + 2 + 3 * n + 3 * n)
         big_n = int(min(args.samples, args.max_gb * 1e9 // per_sample_bytes))
         big_n = max(big_n, min(args.samples, 1000))
         # slower peers: fewer samples at large n, still far beyond cache for the batched ones
@@ -698,6 +751,16 @@ def main() -> None:
 
         timers.append(Timer("jointload 1t", jl_call(1), big_n, fast, 1))
         timers.append(Timer("jointload 2t", jl_call(2), big_n, fast, 2))
+        if TOTALS and OUT_OK:
+            bufs = {"joint_torque": np.zeros((big_n, n)), "joint_force": np.zeros((big_n, n, 2))}
+
+            def jl_out(threads: int, th=theta, td=theta_dot, tdd=theta_ddot, b=bufs):
+                def f():
+                    r = chain.inverse_dynamics(th, td, tdd, threads=threads, out=b, **TOTALS)
+                    return r, r.joint_torque, r.joint_force
+                return f
+            timers.append(Timer("jl 1t out=", jl_out(1), big_n, fast, 1))
+            timers.append(Timer("jl 2t out=", jl_out(2), big_n, fast, 2))
         if TOTALS:
             # informative: the default call, which returns every output of SPEC §3
             timers.append(Timer("jl 1t all outputs", jl_call(1, totals=False), big_n, slow, 1))
@@ -750,6 +813,14 @@ def main() -> None:
             die(f"n={n}: a tool modified its input arrays during the timings")
         res = {t.name: t.ns_per_sample for t in timers}
         counts = {t.name: t.samples for t in timers}
+        if rust is not None:
+            # After the Python timings, with this process's arrays still held (as in the run).
+            for threads in (1, 2):
+                (aff.single if threads == 1 else aff.all)()
+                res[f"rust {threads}t"] = run_rust(rust, n, big_n, args.repeats, threads)
+                counts[f"rust {threads}t"] = big_n
+            aff.all()
+            print(f"rust kernel: 1t {res['rust 1t']:.1f}, 2t {res['rust 2t']:.1f} ns/sample")
 
         # the big outputs must also agree (numpy vs jointload over the whole numpy batch)
         if use_numpy:
@@ -790,11 +861,12 @@ def main() -> None:
     # ---------------- report ----------------
     busy_after = cpu_busy()
     machine.append(f"Load after the run: {busy_after:.0%} of all CPUs busy (over 1 s)")
-    cols = ["jointload 1t", "jointload 2t", "jl 1t all outputs", "pin batched 1t", "pin rnea loop", "mujoco loop", "numpy",
-            "floor", "floor+alloc"]
+    cols = ["jointload 1t", "jointload 2t", "jl 1t out=", "jl 2t out=", "rust 1t", "rust 2t", "jl 1t all outputs",
+            "pin batched 1t", "pin rnea loop", "mujoco loop", "numpy", "floor", "floor+alloc"]
     cols = [c for c in cols if any(c in r["res"] for r in rows)]
     header = ["n", "N"] + [f"{c}" for c in cols] + [
-        "pin batched / jl 1t", "numpy / jl 1t", "jl 1t / floor", "jl 1t / jl 2t", "others' load"]
+        "pin batched / jl 1t", "numpy / jl 1t", "jl 1t / floor", "jl 1t / jl 2t", "jl 1t / rust 1t",
+        "jl 1t out= / rust 1t", "others' load"]
     out = []
     out.append("| " + " | ".join(header) + " |")
     out.append("|" + "|".join("---:" for _ in header) + "|")
@@ -805,6 +877,8 @@ def main() -> None:
             fmt_ratio(g("numpy"), g("jointload 1t")),
             fmt_ratio(g("jointload 1t"), g("floor")),
             fmt_ratio(g("jointload 1t"), g("jointload 2t")),
+            fmt_ratio(g("jointload 1t"), g("rust 1t")),
+            fmt_ratio(g("jl 1t out="), g("rust 1t")),
             f"{r['others']:.0%}",
         ]
         out.append("| " + " | ".join(cells) + " |")
@@ -867,8 +941,21 @@ def main() -> None:
         verdict.append(f"- 2 threads ≥ 1.8× one thread for N ≥ 10^5: "
                        f"{('MET' if worst[1] >= 1.8 else 'NOT MET') if big_enough else 'N < 10^5 in this run: not assessed'} — "
                        + ", ".join(f"{x:.2f}× (n={n})" for n, x in tr))
-    verdict.append("- Python within 10 % of the Rust bench: not measured here (run `cargo bench` separately, "
-                   "never at the same time as this script).")
+    pr = [(n, ratio(v.get("jointload 1t"), v.get("rust 1t")), ratio(v.get("jl 1t out="), v.get("rust 1t")))
+          for n, v in by_n.items()]
+    pr = [t for t in pr if t[1] is not None]
+    if pr:
+        big_enough = all(r["N"] >= 1_000_000 for r in rows)
+        worst_out = max((t[2] for t in pr if t[2] is not None), default=None)
+        met = worst_out is not None and worst_out <= 1.10
+        verdict.append(
+            "- Python within 10 % of the Rust kernel at N = 10^6 (1 thread; the Rust run writes into "
+            "preallocated outputs, so the like-for-like Python call is out=): "
+            f"{('MET' if met else 'NOT MET') if big_enough else 'N < 10^6 in this run: not assessed'} — out=: "
+            + ", ".join(f"{c:.2f}× (n={n})" for n, _, c in pr if c is not None)
+            + "; allocating a fresh result: " + ", ".join(f"{b:.2f}× (n={n})" for n, b, _ in pr))
+    else:
+        verdict.append("- Python within 10 % of the Rust kernel: not measured (--no-rust, or no cargo).")
 
     text = [
         "# jointload vs peers\n",

@@ -1,6 +1,6 @@
 # Hand-kept stub of the native module `jointload._jointload` (crates/jointload-py).
 # Checked against the built module by `python -m mypy.stubtest jointload._jointload`.
-from typing import Any, Iterable, Literal, SupportsFloat, SupportsIndex, final
+from typing import Any, Iterable, Literal, Mapping, SupportsFloat, SupportsIndex, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -173,6 +173,7 @@ class Chain:
         contributions: bool = False,
         joints: int | str | Iterable[int | str] | None = None,
         outputs: _Output | Iterable[_Output] | None = None,
+        out: Mapping[_Output, NDArray[np.float64]] | None = None,
         threads: int | None = None,
     ) -> InverseDynamics: ...
     def __reduce__(self) -> tuple[Any, tuple[str]]: ...
@@ -180,8 +181,8 @@ class Chain:
 
 @final
 class InverseDynamics:
-    # Each output is None when `outputs=` left it out. They are typed as arrays, as every
-    # call without `outputs=` returns them all.
+    # Each output is None when `outputs=` left it out, and the caller's own array when given
+    # in `out=`. They are typed as arrays, as every call without `outputs=` returns them all.
     @property
     def joint_torque(self) -> _Array: ...
     @property

@@ -25,7 +25,7 @@ use jointload::{
 };
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::prelude::*;
-use numpy::{PyArrayDyn, PyReadonlyArrayDyn};
+use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyReadwriteArrayDyn};
 use pyo3::exceptions::{PyMemoryError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
@@ -73,6 +73,7 @@ pub struct Arguments<'a, 'py> {
     pub contributions: bool,
     pub joints: Option<&'a Bound<'py, PyAny>>,
     pub outputs: Option<&'a Bound<'py, PyAny>>,
+    pub out: Option<&'a Bound<'py, PyAny>>,
     pub threads: Option<&'a Bound<'py, PyAny>>,
 }
 
@@ -199,6 +200,74 @@ fn parse_outputs(outputs: Option<&Bound<'_, PyAny>>) -> PyResult<[bool; 8]> {
     Ok(selected)
 }
 
+/// `out=`: None, or a mapping from names of [`OUTPUT_NAMES`] (each among the outputs computed)
+/// to the caller's arrays to write them into. Only the names and the arrays' kind are checked
+/// here; their shapes are checked against the batch by the caller.
+fn parse_out<'py>(
+    out: Option<&Bound<'py, PyAny>>,
+    selected: &[bool; 8],
+) -> PyResult<[Option<Bound<'py, PyArrayDyn<f64>>>; 8]> {
+    let mut arrays: [Option<Bound<'py, PyArrayDyn<f64>>>; 8] = Default::default();
+    let Some(obj) = out.filter(|o| !o.is_none()) else { return Ok(arrays) };
+    let map = obj.cast::<pyo3::types::PyMapping>().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "out: expected None or a dict of output names to numpy arrays, found {}",
+            type_name(obj)
+        ))
+    })?;
+    for item in map.items()?.iter() {
+        let (key, value): (Bound<'py, PyAny>, Bound<'py, PyAny>) = item.extract()?;
+        let name = key.cast::<PyString>().map_err(|_| {
+            PyTypeError::new_err(format!("out: expected output names (str) as keys, found {}", type_name(&key)))
+        })?;
+        let name = name.to_cow()?;
+        let Some(i) = OUTPUT_NAMES.iter().position(|&o| o == name) else {
+            let known = OUTPUT_NAMES.map(|o| format!("{o:?}")).join(", ");
+            return Err(invalid_option("out", &format!("keys among {known}"), format!("{name:?}")));
+        };
+        if !selected[i] {
+            return Err(invalid_option(
+                "out",
+                "keys among the outputs computed (outputs=)",
+                format!("{name:?}, which outputs= leaves out"),
+            ));
+        }
+        let argument = format!("out[{name:?}]");
+        // No conversion: results written into a converted copy would be lost.
+        let array = value.cast::<PyArrayDyn<f64>>().map_err(|_| {
+            InputError::new_err(format!(
+                "{argument}: expected a numpy.ndarray of dtype float64 (native byte order), found {}",
+                match value.getattr("dtype") {
+                    Ok(d) => format!("{} of dtype {}", type_name(&value), d),
+                    Err(_) => type_name(&value),
+                }
+            ))
+        })?;
+        if !usable(array) || !writeable(array) {
+            return Err(InputError::new_err(format!(
+                "{argument}: expected a writeable, C-contiguous, aligned array, found one that is {}",
+                [
+                    (!writeable(array)).then_some("read-only"),
+                    (!array.is_c_contiguous()).then_some("not C-contiguous"),
+                    (!array.is_aligned()).then_some("not aligned"),
+                ]
+                .into_iter()
+                .flatten()
+                .collect::<Vec<_>>()
+                .join(" and ")
+            )));
+        }
+        arrays[i] = Some(array.clone());
+    }
+    Ok(arrays)
+}
+
+/// The byte range of a slice's data.
+fn span(s: &[f64]) -> std::ops::Range<usize> {
+    let start = s.as_ptr() as usize;
+    start..start + std::mem::size_of_val(s)
+}
+
 /// A joint given as its 1-based number, or as a link's name (link k: joint k, the joint at the
 /// link's proximal end).
 pub(crate) fn joint_number(chain: &Chain, obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<usize> {
@@ -315,8 +384,12 @@ struct Raw {
 }
 
 // SAFETY: a `Raw` is the only handle on the data of an array created by `zeros` and not yet
-// shown to Python; it is written on one thread at a time (inside `detach`, through the slice of
-// `Raw::slice`), and the array outlives that (it is held by the caller).
+// shown to Python, or of a caller's `out=` array borrowed for writing (its numpy-crate guard is
+// held until the core is done, and it shares no memory with the inputs or the other outputs);
+// it is written on one thread at a time (inside `detach`, through the slice of `Raw::slice`),
+// and the array outlives that (it is held by the caller). As for the inputs, Python code on
+// another thread that writes the same arrays during the call races with the core, as it would
+// with a numpy ufunc's `out=`.
 unsafe impl Send for Raw {}
 
 impl Raw {
@@ -332,6 +405,15 @@ impl Raw {
         }
         // SAFETY: by the caller's contract; numpy's data pointer is aligned for f64.
         unsafe { std::slice::from_raw_parts_mut(self.ptr, self.len) }
+    }
+}
+
+/// numpy's PyArray_ISWRITEABLE.
+fn writeable(a: &Bound<'_, PyArrayDyn<f64>>) -> bool {
+    // SAFETY: reads the flags of a live array object.
+    unsafe {
+        (*numpy::npyffi::objects::_PyArray_GET_ITEM_DATA(a.as_array_ptr())).flags & numpy::npyffi::NPY_ARRAY_WRITEABLE
+            != 0
     }
 }
 
@@ -365,6 +447,7 @@ pub fn inverse_dynamics<'py>(
     };
     let joints = parse_joints(chain, a.joints, a.contributions)?;
     let selected = parse_outputs(a.outputs)?;
+    let given = parse_out(a.out, &selected)?;
     let parallelism = parse_threads(a.threads)?;
 
     let n = chain.n_links();
@@ -444,11 +527,58 @@ pub fn inverse_dynamics<'py>(
     let with = |tail: &[usize]| batch.iter().chain(tail).copied().collect::<Vec<usize>>();
     let no_hint = || "; compute fewer outputs (outputs=) or split the batch".to_owned();
     let mut totals: [Option<Bound<'py, PyArrayDyn<f64>>>; 8] = Default::default();
+    // The caller's out= arrays, borrowed for writing until the core is done with them.
+    let mut written: Vec<PyReadwriteArrayDyn<'py, f64>> = Vec::new();
+    let input_spans: Vec<(&str, std::ops::Range<usize>)> = [
+        ("theta", Some(inputs.theta)),
+        ("theta_dot", Some(inputs.theta_dot)),
+        ("theta_ddot", Some(inputs.theta_ddot)),
+        ("muscle_forces", inputs.muscle_forces),
+        ("contact_forces", inputs.contact_forces),
+        ("contact_points", inputs.contact_points),
+        ("contact_moments", inputs.contact_moments),
+        ("base_acceleration", inputs.base_acceleration),
+    ]
+    .into_iter()
+    .filter_map(|(name, s)| s.map(|s| (name, span(s))))
+    .collect();
+    let mut out_spans: Vec<(String, std::ops::Range<usize>)> = Vec::new();
     for (i, slot) in totals.iter_mut().enumerate() {
-        if selected[i] {
-            *slot = Some(zeros(py, &with(&output_tail(i, n)), OUTPUT_NAMES[i], &no_hint)?);
+        if !selected[i] {
+            continue;
         }
+        let tail = output_tail(i, n);
+        let Some(array) = given[i].clone() else {
+            *slot = Some(zeros(py, &with(&tail), OUTPUT_NAMES[i], &no_hint)?);
+            continue;
+        };
+        let argument = format!("out[{:?}]", OUTPUT_NAMES[i]);
+        let what = || format!("{} for {}", fmt_shape(&tail), OUTPUT_NAMES[i]);
+        check(&argument, &array, &tail, &what)?;
+        // The core reads the inputs while it writes the outputs: no two may share memory.
+        let start = array.data() as usize;
+        let here = start..start + array.len() * std::mem::size_of::<f64>();
+        if !here.is_empty() {
+            let clash = input_spans
+                .iter()
+                .map(|(name, r)| (name.to_string(), r))
+                .chain(out_spans.iter().map(|(name, r)| (name.clone(), r)))
+                .find(|(_, r)| !r.is_empty() && r.start < here.end && here.start < r.end);
+            if let Some((other, _)) = clash {
+                return Err(InputError::new_err(format!(
+                    "{argument}: expected an array that shares no memory with the inputs or the other outputs, found one that overlaps {other}"
+                )));
+            }
+        }
+        // Also registers the write with the numpy crate's borrow tracking (other extensions).
+        let guard = array.try_readwrite().map_err(|e| {
+            InputError::new_err(format!("{argument}: expected an array that is not borrowed elsewhere, found {e}"))
+        })?;
+        out_spans.push((argument, here));
+        written.push(guard);
+        *slot = Some(array);
     }
+    let owned: [bool; 8] = std::array::from_fn(|i| given[i].is_none());
     let contributions = match &joints {
         None => None,
         Some(js) => {
@@ -473,8 +603,9 @@ pub fn inverse_dynamics<'py>(
 
     let (result, theta_copy) = py.detach(|| {
         let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            // SAFETY: each Raw is the data of a distinct array created above, held alive by
-            // `totals` / `contributions` and not visible to Python until this returns.
+            // SAFETY: each Raw is the data of a distinct array, created above or the caller's
+            // out= array borrowed for writing (see `Raw`), held alive by `totals` /
+            // `contributions`, and sharing no memory with the inputs.
             let [t0, t1, t2, t3, t4, t5, t6, t7] =
                 raw_totals.each_mut().map(|r| r.as_mut().map(|r| unsafe { r.slice() }));
             let out = OutputsMut {
@@ -505,6 +636,9 @@ pub fn inverse_dynamics<'py>(
         Ok(Err(e)) => return Err(to_py(e)),
         Err(_) => return Err(internal_error()),
     }
+    drop(written);
+    // The arrays made here become read-only; the caller's out= arrays stay as they were.
+    let totals = std::array::from_fn(|i| totals[i].clone().map(|a| if owned[i] { freeze(a) } else { a.unbind() }));
     PyInverseDynamics::new(py, totals, contributions.zip(joints), batch, theta_copy, Arc::clone(chain), formulation)
 }
 
@@ -645,7 +779,7 @@ pub struct PyInverseDynamics {
 impl PyInverseDynamics {
     fn new(
         py: Python<'_>,
-        totals: [Option<Bound<'_, PyArrayDyn<f64>>>; 8],
+        totals: [Option<Py<PyArrayDyn<f64>>>; 8],
         contributions: Option<(ContributionArrays<'_>, Vec<usize>)>,
         batch: Vec<usize>,
         theta: Vec<f64>,
@@ -654,7 +788,7 @@ impl PyInverseDynamics {
     ) -> PyResult<Self> {
         let n = chain.n_links();
         let [joint_torque, joint_force, spanning_muscle_force, intersegmental_force, muscle_torque, residual_torque, force_residual, com_acceleration] =
-            totals.map(|a| a.map(freeze));
+            totals;
         let (mut tq, mut fc, mut mt, mut labels, mut joint_tuple, mut rows) = (None, None, None, None, None, None);
         if let Some(([t, f, mtq], js)) = contributions {
             let names = source_labels(&chain);

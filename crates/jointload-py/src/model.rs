@@ -709,6 +709,15 @@ impl PyChain {
     /// on the result. For large batches the evaluation is bound by memory traffic, so writing
     /// 3 values per link and sample instead of 11 is correspondingly faster.
     ///
+    /// out: None (default), or a dict from output names to numpy arrays the outputs are written
+    /// into instead of new arrays: float64, C-contiguous, writeable, of the output's exact shape
+    /// (e.g. (N, n) for joint_torque, (N, n, 2) for joint_force), sharing no memory with the
+    /// inputs or each other; each name must be among the outputs computed. The result's
+    /// attribute is then that same array (left writeable). Reusing buffers across calls saves
+    /// the allocation and first touch of fresh memory, which for large batches is a good part
+    /// of a call's time. Raises InputError (wrong kind of array, overlap, unknown or
+    /// uncomputed name) or ShapeError (wrong shape).
+    ///
     /// threads: None uses every core, 1 the calling thread only, k > 1 a pool of k threads (at
     /// most 1024); batches of up to a few hundred samples always run on the calling thread.
     /// The GIL is released during the computation.
@@ -717,11 +726,11 @@ impl PyChain {
     /// strided views). A NaN or infinity in one sample makes only that sample's outputs NaN.
     /// Raises ShapeError for a wrong shape, InputError for a negative tension, coincident
     /// muscle attachments in a sample or a bad option (formulation, contact_point_frame,
-    /// joints, outputs, threads).
+    /// joints, outputs, out, threads).
     #[pyo3(signature = (
         theta, theta_dot, theta_ddot, *, muscle_forces = None, contact_forces = None, contact_points = None,
         contact_point_frame = "link", contact_moments = None, base_acceleration = None, formulation = "distal",
-        contributions = false, joints = None, outputs = None, threads = None
+        contributions = false, joints = None, outputs = None, out = None, threads = None
     ))]
     #[allow(clippy::too_many_arguments)] // The keyword arguments of SPEC §4, one Rust argument each.
     fn inverse_dynamics<'py>(
@@ -740,6 +749,7 @@ impl PyChain {
         contributions: bool,
         joints: Option<&Bound<'py, PyAny>>,
         outputs: Option<&Bound<'py, PyAny>>,
+        out: Option<&Bound<'py, PyAny>>,
         threads: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<batch::PyInverseDynamics> {
         let args = batch::Arguments {
@@ -756,6 +766,7 @@ impl PyChain {
             contributions,
             joints,
             outputs,
+            out,
             threads,
         };
         batch::inverse_dynamics(py, &self.inner, &args)

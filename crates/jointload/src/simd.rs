@@ -147,13 +147,23 @@ pub fn sin_cos(x: F) -> (F, F) {
         large |= xi.abs() >= LARGE;
     }
     if large {
-        for i in 0..LANES {
-            if x.0[i].abs() >= LARGE {
-                (s[i], c[i]) = x.0[i].sin_cos();
-            }
-        }
+        large_lanes(x, &mut s, &mut c, LARGE);
     }
     (F(s), F(c))
+}
+
+/// Recompute the lanes with |x| ≥ `large` with the C library. Out of line and cold: inlined,
+/// the compiler may evaluate the library's sine and cosine of every lane on every call
+/// (they have no side effects) and only then select, which makes the kernel several times
+/// slower.
+#[cold]
+#[inline(never)]
+fn large_lanes(x: F, s: &mut [f64; LANES], c: &mut [f64; LANES], large: f64) {
+    for i in 0..LANES {
+        if x.0[i].abs() >= large {
+            (s[i], c[i]) = x.0[i].sin_cos();
+        }
+    }
 }
 
 /// [`sin_cos`] of one number: the same bits as in a lane of the vectorised kernel.

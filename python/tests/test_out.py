@@ -1,0 +1,142 @@
+"""`out=`: outputs written into the caller's arrays.
+
+The oracle for the values is the independent Newton-Euler solver of tests/_reference.py; the
+same call without `out=` must give the same bits (the two only differ in who allocates).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import jointload as jl
+from _chains import build, random_samples, random_spec
+from _reference import batch_loads
+
+TAILS = {
+    "joint_torque": ("n",),
+    "joint_force": ("n", 2),
+    "spanning_muscle_force": ("n", 2),
+    "intersegmental_force": ("n", 2),
+    "muscle_torque": ("n",),
+    "residual_torque": ("n",),
+    "force_residual": (2,),
+    "com_acceleration": ("n", 2),
+}
+
+
+def shape_of(name: str, batch: tuple[int, ...], n: int) -> tuple[int, ...]:
+    return batch + tuple(n if d == "n" else d for d in TAILS[name])
+
+
+def case(seed: int, n_samples: int):
+    rng = np.random.default_rng(seed)
+    spec = random_spec(rng, 1 + seed % 6)
+    chain = build(spec, rng)
+    return spec, chain, random_samples(rng, spec, n_samples)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("seed", range(4))
+def test_out_arrays_receive_every_output_and_are_returned(seed: int, threads: int) -> None:
+    spec, chain, s = case(seed, 1100)  # several chunks of 512 on two threads
+    n = spec.n
+    # Filled with a value no output takes, so that an element left unwritten shows.
+    bufs = {name: np.full(shape_of(name, (1100,), n), 7.25e300) for name in jl.OUTPUTS}
+    res = chain.inverse_dynamics(s.theta, s.theta_dot, s.theta_ddot, threads=threads, out=bufs, **s.kwargs())
+    fresh = chain.inverse_dynamics(s.theta, s.theta_dot, s.theta_ddot, threads=threads, **s.kwargs())
+    ref = batch_loads(
+        spec, s.theta, s.theta_dot, s.theta_ddot, s.muscle_forces, s.contact_forces, s.contact_moments,
+        s.base_acceleration,
+    )
+    for name in jl.OUTPUTS:
+        got = getattr(res, name)
+        assert got is bufs[name], name
+        assert got.flags.writeable, name  # the caller's array stays the caller's
+        assert got.tobytes() == getattr(fresh, name).tobytes(), name
+        scale = max(1.0, float(np.max(np.abs(ref[name]))))
+        assert float(np.max(np.abs(got - ref[name]))) <= 1e-10 * scale, name
+    # Methods of the result work on the caller's arrays too.
+    assert res.joint_force_in_link_frame().tobytes() == fresh.joint_force_in_link_frame().tobytes()
+
+
+def test_out_with_a_subset_batch_shapes_and_reuse() -> None:
+    spec, chain, s = case(5, 24)
+    n = spec.n
+    batch = (2, 3, 4)
+    th, td, tdd = (x.reshape(batch + (n,)) for x in (s.theta, s.theta_dot, s.theta_ddot))
+    tau = np.empty(batch + (n,))
+    phi = np.empty(batch + (n, 2))
+    outs = ("joint_torque", "joint_force", "com_acceleration")
+    res = chain.inverse_dynamics(th, td, tdd, outputs=outs, out={"joint_torque": tau, "joint_force": phi})
+    assert res.joint_torque is tau and res.joint_force is phi
+    # The output not given an array is allocated as usual, read-only; the others are None.
+    assert res.com_acceleration is not None and not res.com_acceleration.flags.writeable
+    assert res.muscle_torque is None
+    fresh = chain.inverse_dynamics(th, td, tdd, outputs=outs)
+    assert tau.tobytes() == fresh.joint_torque.tobytes() and phi.tobytes() == fresh.joint_force.tobytes()
+    # Reused for a second batch: overwritten in full.
+    res2 = chain.inverse_dynamics(th[::-1].copy(), td, tdd, outputs=outs, out={"joint_torque": tau, "joint_force": phi})
+    assert tau.tobytes() == chain.inverse_dynamics(th[::-1].copy(), td, tdd).joint_torque.tobytes()
+    assert res2.joint_torque is tau
+    # An empty batch is fine with empty arrays.
+    z = np.zeros((0, n))
+    assert chain.inverse_dynamics(z, z, z, out={"joint_torque": np.empty((0, n))}).joint_torque.shape == (0, n)
+
+
+def test_out_argument_errors_name_the_array_and_what_was_wrong() -> None:
+    spec, chain, s = case(2, 6)
+    n = spec.n
+    th, td, tdd = s.theta, s.theta_dot, s.theta_ddot
+    ok = np.empty((6, n))
+
+    def bad(out, **kw):
+        return chain.inverse_dynamics(th, td, tdd, out=out, **kw)
+
+    with pytest.raises(TypeError, match=r"^out: expected None or a dict"):
+        bad([ok])
+    with pytest.raises(TypeError, match=r"^out: expected output names \(str\) as keys"):
+        bad({1: ok})
+    with pytest.raises(jl.InputError, match=r'^out: expected keys among "joint_torque", .*found "torque"'):
+        bad({"torque": ok})
+    with pytest.raises(jl.InputError, match=r'^out: expected keys among the outputs computed .*found "joint_torque", which outputs= leaves out'):
+        bad({"joint_torque": ok}, outputs=("joint_force",))
+    with pytest.raises(jl.ShapeError, match=r'^out\["joint_torque"\]: expected shape \(6, %d\).*found shape \(6, %d\)' % (n, n + 1)):
+        bad({"joint_torque": np.empty((6, n + 1))})
+    with pytest.raises(jl.ShapeError, match=r'^out\["joint_force"\]: expected shape \(6, %d, 2\)' % n):
+        bad({"joint_force": ok})
+    with pytest.raises(jl.InputError, match=r'^out\["joint_torque"\]: expected a numpy.ndarray of dtype float64.*float32'):
+        bad({"joint_torque": ok.astype(np.float32)})
+    with pytest.raises(jl.InputError, match=r'^out\["joint_torque"\]: expected a numpy.ndarray.*list'):
+        bad({"joint_torque": ok.tolist()})
+    if n > 1:
+        with pytest.raises(jl.InputError, match=r'^out\["joint_torque"\]: .*found one that is not C-contiguous'):
+            bad({"joint_torque": np.empty((n, 6)).T})
+    frozen = np.empty((6, n))
+    frozen.flags.writeable = False
+    with pytest.raises(jl.InputError, match=r'^out\["joint_torque"\]: .*found one that is read-only'):
+        bad({"joint_torque": frozen})
+    # Sharing memory with an input or with another output.
+    with pytest.raises(jl.InputError, match=r'^out\["joint_torque"\]: expected an array that shares no memory with the inputs or the other outputs, found one that overlaps theta_dot$'):
+        bad({"joint_torque": td})
+    both = np.empty((6, n, 2))
+    with pytest.raises(jl.InputError, match=r'^out\["intersegmental_force"\]: .*found one that overlaps out\["joint_force"\]$'):
+        bad({"joint_force": both, "intersegmental_force": both})
+    # Nothing was written by a call that raised.
+    before = ok.copy()
+    with pytest.raises(jl.ShapeError):
+        chain.inverse_dynamics(th, td, tdd[:, :0], out={"joint_torque": ok})
+    assert ok.tobytes() == before.tobytes()
+
+
+def test_nan_in_one_sample_with_out() -> None:
+    spec, chain, s = case(3, 9)
+    n = spec.n
+    th = s.theta.copy()
+    th[4, 0] = np.nan
+    tau = np.zeros((9, n))
+    chain.inverse_dynamics(th, s.theta_dot, s.theta_ddot, out={"joint_torque": tau}, **s.kwargs())
+    assert np.isnan(tau[4]).all()
+    clean = chain.inverse_dynamics(s.theta, s.theta_dot, s.theta_ddot, **s.kwargs()).joint_torque
+    keep = np.arange(9) != 4
+    assert tau[keep].tobytes() == clean[keep].tobytes()
