@@ -140,3 +140,30 @@ def test_nan_in_one_sample_with_out() -> None:
     clean = chain.inverse_dynamics(s.theta, s.theta_dot, s.theta_ddot, **s.kwargs()).joint_torque
     keep = np.arange(9) != 4
     assert tau[keep].tobytes() == clean[keep].tobytes()
+
+
+def test_a_result_of_out_refers_to_theta_and_one_without_copies_it() -> None:
+    spec, chain, s = case(4, 7)
+    n = spec.n
+    th = s.theta.copy()
+    tau = np.empty((7, n))
+    viewed = chain.inverse_dynamics(th, s.theta_dot, s.theta_ddot, out={"joint_torque": tau}, **s.kwargs())
+    copied = chain.inverse_dynamics(th, s.theta_dot, s.theta_ddot, **s.kwargs())
+    before = viewed.joint_force_in_link_frame().copy()
+    assert before.tobytes() == copied.joint_force_in_link_frame().tobytes()
+    # The oracle of the rotation: (compression, shear) of -F on link k, in its frame at theta_k.
+    def resolve(theta: np.ndarray, force: np.ndarray) -> np.ndarray:
+        u = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+        w = np.stack([-np.sin(theta), np.cos(theta)], axis=-1)
+        f = -force
+        return np.stack([(f * u).sum(-1), (f * w).sum(-1)], axis=-1)
+    th += 0.5  # in place, after the call
+    after = viewed.joint_force_in_link_frame()
+    np.testing.assert_allclose(after, resolve(th, viewed.joint_force), rtol=0, atol=1e-9)
+    assert copied.joint_force_in_link_frame().tobytes() == before.tobytes()
+    # numpy refuses to resize a theta the result holds in place.
+    flat = np.zeros((7, n))
+    held = chain.inverse_dynamics(flat, s.theta_dot, s.theta_ddot, out={"joint_torque": tau})
+    with pytest.raises(ValueError, match="reference"):
+        flat.resize((8, n))
+    assert held.joint_force_in_link_frame().shape == (7, n, 2)

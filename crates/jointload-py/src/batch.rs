@@ -601,6 +601,7 @@ pub fn inverse_dynamics<'py>(
     }
     let mut raw_contributions = contributions.as_ref().map(|c| [Raw::of(&c[0]), Raw::of(&c[1]), Raw::of(&c[2])]);
 
+    let by_reference = given.iter().any(Option::is_some);
     let (result, theta_copy) = py.detach(|| {
         let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             // SAFETY: each Raw is the data of a distinct array, created above or the caller's
@@ -628,8 +629,10 @@ pub fn inverse_dynamics<'py>(
             Ok::<_, jointload::Error>(())
         }));
         // The link frames of joint_force_in_link_frame and of the contributions; neither can be
-        // asked for without joint_force or the contributions, so the copy is skipped then.
-        (run, if selected[1] || joints.is_some() { inputs.theta.to_vec() } else { Vec::new() })
+        // asked for without joint_force or the contributions, so the copy is skipped then. With
+        // out=, the result is a view of the caller's arrays and refers to theta instead.
+        let wanted = (selected[1] || joints.is_some()) && !by_reference;
+        (run, if wanted { inputs.theta.to_vec() } else { Vec::new() })
     });
     match result {
         Ok(Ok(())) => {}
@@ -639,7 +642,16 @@ pub fn inverse_dynamics<'py>(
     drop(written);
     // The arrays made here become read-only; the caller's out= arrays stay as they were.
     let totals = std::array::from_fn(|i| totals[i].clone().map(|a| if owned[i] { freeze(a) } else { a.unbind() }));
-    PyInverseDynamics::new(py, totals, contributions.zip(joints), batch, theta_copy, Arc::clone(chain), formulation)
+    let angles = if by_reference { Angles::Shared(theta.unbind()) } else { Angles::Copy(theta_copy) };
+    PyInverseDynamics::new(py, totals, contributions.zip(joints), batch, angles, Arc::clone(chain), formulation)
+}
+
+/// The link angles a result resolves its forces in link frames with.
+enum Angles {
+    /// A copy made during the call (empty when no link-frame method can be called).
+    Copy(Vec<f64>),
+    /// The theta array of an `out=` call: the caller's own, or the float64 copy made of it.
+    Shared(Py<PyArrayDyn<f64>>),
 }
 
 pub(crate) fn internal_error() -> PyErr {
@@ -766,9 +778,8 @@ pub struct PyInverseDynamics {
     joints: Option<Py<PyTuple>>,
     batch: Vec<usize>,
     n_links: usize,
-    /// theta, flat row-major, copied from the input: the link frames of the joint forces (empty
-    /// when neither joint_force nor the contributions were computed).
-    theta: Vec<f64>,
+    /// theta, flat row-major: the link frames of the joint forces.
+    theta: Angles,
     /// The chain the batch ran on (its link count, names; shared, not copied).
     chain: Arc<Chain>,
     formulation: Formulation,
@@ -782,7 +793,7 @@ impl PyInverseDynamics {
         totals: [Option<Py<PyArrayDyn<f64>>>; 8],
         contributions: Option<(ContributionArrays<'_>, Vec<usize>)>,
         batch: Vec<usize>,
-        theta: Vec<f64>,
+        theta: Angles,
         chain: Arc<Chain>,
         formulation: Formulation,
     ) -> PyResult<Self> {
@@ -864,7 +875,22 @@ impl PyInverseDynamics {
         side: Side,
         angles: Option<&[f64]>,
     ) -> PyResult<Vec<f64>> {
-        let (theta, chain) = (&self.theta, &self.chain);
+        let shared;
+        let theta: &[f64] = match &self.theta {
+            Angles::Copy(v) => v,
+            Angles::Shared(a) => {
+                shared = view(py, a)?;
+                shared.as_slice()?
+            }
+        };
+        if theta.len() != self.n_samples() * self.n_links {
+            return Err(shape(
+                "theta",
+                format!("the {} angles this result was computed from", self.n_samples() * self.n_links),
+                format!("{} angles: the theta array given with out= was reshaped since", theta.len()),
+            ));
+        }
+        let chain = &self.chain;
         let out = py.detach(|| {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                 let mut out = vec![0.0; forces.len()];
@@ -875,7 +901,7 @@ impl PyInverseDynamics {
     }
 }
 
-/// A read-only view of one of the result's own arrays.
+/// A read-only view of an array the result holds.
 fn view<'py>(py: Python<'py>, a: &Py<PyArrayDyn<f64>>) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
     a.bind(py).try_readonly().map_err(PyErr::from)
 }

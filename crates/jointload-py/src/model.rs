@@ -713,7 +713,10 @@ impl PyChain {
     /// into instead of new arrays: float64, C-contiguous, writeable, of the output's exact shape
     /// (e.g. (N, n) for joint_torque, (N, n, 2) for joint_force), sharing no memory with the
     /// inputs or each other; each name must be among the outputs computed. The result's
-    /// attribute is then that same array (left writeable). Reusing buffers across calls saves
+    /// attribute is then that same array (left writeable), and the result refers to the theta
+    /// given instead of keeping a copy of it: joint_force_in_link_frame() and
+    /// joint_force_contributions_in_link_frame() read it when called (a result of out= is a
+    /// view of the caller's arrays). Reusing buffers across calls saves
     /// the allocation and first touch of fresh memory, which for large batches is a good part
     /// of a call's time. Raises InputError (wrong kind of array, overlap, unknown or
     /// uncomputed name) or ShapeError (wrong shape).
