@@ -601,8 +601,18 @@ pub fn inverse_dynamics<'py>(
     }
     let mut raw_contributions = contributions.as_ref().map(|c| [Raw::of(&c[0]), Raw::of(&c[1]), Raw::of(&c[2])]);
 
+    // The link frames of joint_force_in_link_frame and of the contributions; neither can be
+    // asked for without joint_force or the contributions, so no copy is made then. With out=,
+    // the result is a view of the caller's arrays and refers to theta instead. The copy is a
+    // numpy array like the outputs (large ones get huge pages: fewer page faults than a Vec).
     let by_reference = given.iter().any(Option::is_some);
-    let (result, theta_copy) = py.detach(|| {
+    let snapshot = if (selected[1] || joints.is_some()) && !by_reference {
+        Some(zeros(py, theta.shape(), "theta (the result's copy)", &no_hint)?)
+    } else {
+        None
+    };
+    let mut raw_snapshot = snapshot.as_ref().map(Raw::of);
+    let result = py.detach(|| {
         let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             // SAFETY: each Raw is the data of a distinct array, created above or the caller's
             // out= array borrowed for writing (see `Raw`), held alive by `totals` /
@@ -628,11 +638,11 @@ pub fn inverse_dynamics<'py>(
             }
             Ok::<_, jointload::Error>(())
         }));
-        // The link frames of joint_force_in_link_frame and of the contributions; neither can be
-        // asked for without joint_force or the contributions, so the copy is skipped then. With
-        // out=, the result is a view of the caller's arrays and refers to theta instead.
-        let wanted = (selected[1] || joints.is_some()) && !by_reference;
-        (run, if wanted { inputs.theta.to_vec() } else { Vec::new() })
+        if let Some(r) = raw_snapshot.as_mut() {
+            // SAFETY: as above (created above, of theta's size).
+            unsafe { r.slice() }.copy_from_slice(inputs.theta);
+        }
+        run
     });
     match result {
         Ok(Ok(())) => {}
@@ -642,16 +652,8 @@ pub fn inverse_dynamics<'py>(
     drop(written);
     // The arrays made here become read-only; the caller's out= arrays stay as they were.
     let totals = std::array::from_fn(|i| totals[i].clone().map(|a| if owned[i] { freeze(a) } else { a.unbind() }));
-    let angles = if by_reference { Angles::Shared(theta.unbind()) } else { Angles::Copy(theta_copy) };
+    let angles = if by_reference { Some(theta.unbind()) } else { snapshot.map(freeze) };
     PyInverseDynamics::new(py, totals, contributions.zip(joints), batch, angles, Arc::clone(chain), formulation)
-}
-
-/// The link angles a result resolves its forces in link frames with.
-enum Angles {
-    /// A copy made during the call (empty when no link-frame method can be called).
-    Copy(Vec<f64>),
-    /// The theta array of an `out=` call: the caller's own, or the float64 copy made of it.
-    Shared(Py<PyArrayDyn<f64>>),
 }
 
 pub(crate) fn internal_error() -> PyErr {
@@ -778,8 +780,10 @@ pub struct PyInverseDynamics {
     joints: Option<Py<PyTuple>>,
     batch: Vec<usize>,
     n_links: usize,
-    /// theta, flat row-major: the link frames of the joint forces.
-    theta: Angles,
+    /// theta: the link frames of the joint forces. A read-only copy made by the call, or with
+    /// out= the theta the call read (the caller's array, or the float64 copy made of it); None
+    /// when no link-frame method can be called.
+    theta: Option<Py<PyArrayDyn<f64>>>,
     /// The chain the batch ran on (its link count, names; shared, not copied).
     chain: Arc<Chain>,
     formulation: Formulation,
@@ -793,7 +797,7 @@ impl PyInverseDynamics {
         totals: [Option<Py<PyArrayDyn<f64>>>; 8],
         contributions: Option<(ContributionArrays<'_>, Vec<usize>)>,
         batch: Vec<usize>,
-        theta: Angles,
+        theta: Option<Py<PyArrayDyn<f64>>>,
         chain: Arc<Chain>,
         formulation: Formulation,
     ) -> PyResult<Self> {
@@ -875,13 +879,10 @@ impl PyInverseDynamics {
         side: Side,
         angles: Option<&[f64]>,
     ) -> PyResult<Vec<f64>> {
-        let shared;
-        let theta: &[f64] = match &self.theta {
-            Angles::Copy(v) => v,
-            Angles::Shared(a) => {
-                shared = view(py, a)?;
-                shared.as_slice()?
-            }
+        let guard = self.theta.as_ref().map(|a| view(py, a)).transpose()?;
+        let theta: &[f64] = match &guard {
+            Some(g) => g.as_slice()?,
+            None => &[],
         };
         if theta.len() != self.n_samples() * self.n_links {
             return Err(shape(
