@@ -258,7 +258,12 @@ pub fn contributions_into(
         let mut first = Ok(());
         for s in start..end {
             let o = s - start;
-            let r = k.sample(
+            let sample = match k.formulation {
+                Formulation::Distal => Kernel::sample::<true>,
+                Formulation::Proximal => Kernel::sample::<false>,
+            };
+            let r = sample(
+                &k,
                 sc,
                 s,
                 a.as_deref_mut().map(|x| &mut x[o * per[0]..(o + 1) * per[0]]),
@@ -306,6 +311,12 @@ struct Scratch {
     mf: Vec<(V2, V2)>,
     /// Per-contact force, own moment about J_b.
     cf: Vec<(V2, f64)>,
+    /// Per link i (index i): the single-body load (D, M) of its weight, of its θ̈_i term and of
+    /// its θ̇_i² term, and the uniform accelerations of the θ̈_i and θ̇_i² terms on the bodies
+    /// distal to it.
+    weight: Vec<(V2, f64)>,
+    acc: Vec<(V2, f64, V2)>,
+    vel: Vec<(V2, V2)>,
 }
 
 impl Scratch {
@@ -323,6 +334,9 @@ impl Scratch {
             mu,
             mf: vec![(V2::zeros(), V2::zeros()); chain.n_muscles()],
             cf: vec![(V2::zeros(), 0.0); chain.n_contacts()],
+            weight: vec![(V2::zeros(), 0.0); n + 1],
+            acc: vec![(V2::zeros(), 0.0, V2::zeros()); n + 1],
+            vel: vec![(V2::zeros(), V2::zeros()); n + 1],
         }
     }
 }
@@ -339,45 +353,41 @@ struct Kernel<'a> {
 impl Kernel<'_> {
     /// A single-body load (D, M) on body b at joint k: (τ, Φ).
     #[inline(always)]
-    fn single(&self, sc: &Scratch, k: usize, b: usize, d: V2, m: f64) -> (f64, V2) {
+    fn single<const DISTAL: bool>(&self, sc: &Scratch, k: usize, b: usize, d: V2, m: f64) -> (f64, V2) {
         let n = self.chain.n_links();
-        match self.formulation {
-            Formulation::Distal => {
-                if k <= b {
-                    (m + cross(sc.j[b] - sc.j[k], d), -d)
-                } else {
-                    (0.0, V2::zeros())
-                }
+        if DISTAL {
+            if k <= b {
+                (m + cross(sc.j[b] - sc.j[k], d), -d)
+            } else {
+                (0.0, V2::zeros())
             }
-            Formulation::Proximal => {
-                let own = if k <= b { m } else { 0.0 };
-                let tau = own - cross(sc.j[n] - sc.j[k.max(b)], d);
-                (tau, if b < k { d } else { V2::zeros() })
-            }
+        } else {
+            let own = if k <= b { m } else { 0.0 };
+            let tau = own - cross(sc.j[n] - sc.j[k.max(b)], d);
+            (tau, if b < k { d } else { V2::zeros() })
         }
     }
 
     /// A uniform acceleration A of bodies q..=n at joint k: (τ, Φ).
     #[inline(always)]
-    fn uniform(&self, sc: &Scratch, k: usize, q: usize, a: V2) -> (f64, V2) {
+    fn uniform<const DISTAL: bool>(&self, sc: &Scratch, k: usize, q: usize, a: V2) -> (f64, V2) {
         let n = self.chain.n_links();
         if q > n {
             return (0.0, V2::zeros());
         }
         let p = k.max(q);
         let tau_d = cross(sc.mc[p] - sc.j[k] * sc.mu[p], a);
-        match self.formulation {
-            Formulation::Distal => (tau_d, -a * sc.mu[p]),
-            Formulation::Proximal => {
-                let phi = if k > q { a * (sc.mu[q] - sc.mu[k]) } else { V2::zeros() };
-                (tau_d - cross(sc.j[n] - sc.j[k], a * sc.mu[q]), phi)
-            }
+        if DISTAL {
+            (tau_d, -a * sc.mu[p])
+        } else {
+            let phi = if k > q { a * (sc.mu[q] - sc.mu[k]) } else { V2::zeros() };
+            (tau_d - cross(sc.j[n] - sc.j[k], a * sc.mu[q]), phi)
         }
     }
 
     // Loops over body numbers read like the paper's sums.
     #[allow(clippy::needless_range_loop)]
-    fn sample(
+    fn sample<const DISTAL: bool>(
         &self,
         sc: &mut Scratch,
         s: usize,
@@ -393,13 +403,19 @@ impl Kernel<'_> {
         let th = &inp.theta[s * n..(s + 1) * n];
         let thd = &inp.theta_dot[s * n..(s + 1) * n];
         let thdd = &inp.theta_ddot[s * n..(s + 1) * n];
+        // The vectorised kernel's sine and cosine, so that positions (and the contributions
+        // built on them) match the totals to the bit; four links at a time, one per lane.
+        for (i0, group) in th.chunks(crate::simd::LANES).enumerate() {
+            let mut lanes = crate::simd::F::zero();
+            lanes.0[..group.len()].copy_from_slice(group);
+            let (sn, cs) = crate::simd::sin_cos(lanes);
+            for l in 0..group.len() {
+                sc.u[1 + i0 * crate::simd::LANES + l] = V2::new(cs.0[l], sn.0[l]);
+            }
+        }
         let mut j = V2::zeros();
         for i in 1..=n {
-            // The vectorised kernel's sine and cosine, so that positions (and the
-            // contributions built on them) match the totals to the bit.
-            let (sn, cs) = crate::simd::sin_cos_one(th[i - 1]);
-            let u = V2::new(cs, sn);
-            sc.u[i] = u;
+            let u = sc.u[i];
             sc.j[i] = j;
             sc.r[i] = u * com[i][0] + perp(u) * com[i][1];
             j += u * l[i];
@@ -457,35 +473,49 @@ impl Kernel<'_> {
             sc.mf[mi] = (d * (t / len), pd);
         }
         let a_base = inp.base_acceleration.map_or(V2::zeros(), |a| V2::new(a[2 * s], a[2 * s + 1]));
+        // The per-link loads, once per sample (every joint's entries are built from them).
+        for i in 1..=n {
+            let d = -g * mass[i];
+            sc.weight[i] = (d, cross(sc.r[i], d));
+            let w1 = thdd[i - 1];
+            let d = perp(sc.r[i]) * (mass[i] * w1);
+            sc.acc[i] = (d, ic[i] * w1 + cross(sc.r[i], d), perp(sc.u[i]) * (w1 * l[i]));
+            let w2 = thd[i - 1] * thd[i - 1];
+            // The own-link centripetal force passes through J_i: no own moment.
+            sc.vel[i] = (-sc.r[i] * (mass[i] * w2), -sc.u[i] * (w2 * l[i]));
+        }
 
         let ns = self.ns;
         let mut tq = tq;
         let mut fc = fc;
         let mut mt = mt;
         for (jj, &k) in self.joints.iter().enumerate() {
+            // This joint's rows: S torques and S 2-vectors, written in order.
+            let mut trow = tq.as_deref_mut().map(|t| &mut t[jj * ns..(jj + 1) * ns]);
+            let mut frow = fc.as_deref_mut().map(|f| &mut f[2 * jj * ns..2 * (jj + 1) * ns]);
             let mut put = |si: usize, tau: f64, phi: V2| {
-                if let Some(t) = tq.as_deref_mut() {
-                    t[jj * ns + si] = tau;
+                if let Some(t) = trow.as_deref_mut() {
+                    t[si] = tau;
                 }
-                if let Some(f) = fc.as_deref_mut() {
-                    f[2 * (jj * ns + si)] = phi.x;
-                    f[2 * (jj * ns + si) + 1] = phi.y;
+                if let Some(f) = frow.as_deref_mut() {
+                    f[2 * si] = phi.x;
+                    f[2 * si + 1] = phi.y;
                 }
             };
             let mut si = 0;
             // gravity:<base>, gravity:<link i>
-            let (t0, f0) = self.single(sc, k, 0, -g * mass[0], 0.0);
+            let (t0, f0) = self.single::<DISTAL>(sc, k, 0, -g * mass[0], 0.0);
             put(si, t0, f0);
             si += 1;
             for i in 1..=n {
-                let d = -g * mass[i];
-                let (t, f) = self.single(sc, k, i, d, cross(sc.r[i], d));
+                let (d, m) = sc.weight[i];
+                let (t, f) = self.single::<DISTAL>(sc, k, i, d, m);
                 put(si, t, f);
                 si += 1;
             }
             for c in 0..nc {
                 let (d, m) = sc.cf[c];
-                let (t, f) = self.single(sc, k, ch.contact_bodies()[c], d, m);
+                let (t, f) = self.single::<DISTAL>(sc, k, ch.contact_bodies()[c], d, m);
                 put(si, t, f);
                 si += 1;
             }
@@ -495,23 +525,21 @@ impl Kernel<'_> {
                 si += 1;
             }
             for i in 1..=n {
-                let w1 = thdd[i - 1];
-                let d = perp(sc.r[i]) * (mass[i] * w1);
-                let (t1, f1) = self.single(sc, k, i, d, ic[i] * w1 + cross(sc.r[i], d));
-                let (t2, f2) = self.uniform(sc, k, i + 1, perp(sc.u[i]) * (w1 * l[i]));
+                let (d, m, a) = sc.acc[i];
+                let (t1, f1) = self.single::<DISTAL>(sc, k, i, d, m);
+                let (t2, f2) = self.uniform::<DISTAL>(sc, k, i + 1, a);
                 put(si, t1 + t2, f1 + f2);
                 si += 1;
             }
             for i in 1..=n {
-                let w2 = thd[i - 1] * thd[i - 1];
-                // The own-link centripetal force passes through J_i: no own moment.
-                let (t1, f1) = self.single(sc, k, i, -sc.r[i] * (mass[i] * w2), 0.0);
-                let (t2, f2) = self.uniform(sc, k, i + 1, -sc.u[i] * (w2 * l[i]));
+                let (d, a) = sc.vel[i];
+                let (t1, f1) = self.single::<DISTAL>(sc, k, i, d, 0.0);
+                let (t2, f2) = self.uniform::<DISTAL>(sc, k, i + 1, a);
                 put(si, t1 + t2, f1 + f2);
                 si += 1;
             }
-            let (t1, f1) = self.single(sc, k, 0, a_base * mass[0], 0.0);
-            let (t2, f2) = self.uniform(sc, k, 1, a_base);
+            let (t1, f1) = self.single::<DISTAL>(sc, k, 0, a_base * mass[0], 0.0);
+            let (t2, f2) = self.uniform::<DISTAL>(sc, k, 1, a_base);
             put(si, t1 + t2, f1 + f2);
             debug_assert_eq!(si + 1, ns);
             if let Some(t) = mt.as_deref_mut() {
