@@ -469,9 +469,47 @@ pub fn inverse_dynamics_into(chain: &Chain, inputs: &Inputs<'_>, options: &Optio
         inputs,
         options,
         out,
-        || BlockScratch::new(chain),
+        || ReusedScratch::take(chain),
         |sc, a, b, o| kernel.run_unchecked(sc, a, b, o),
     )
+}
+
+thread_local! {
+    /// The last block scratch this thread used, kept for the next call on a chain with the
+    /// same number of links: a call on a small batch then allocates nothing for its scratch.
+    static BLOCK_SCRATCH: std::cell::RefCell<Option<BlockScratch>> = const { std::cell::RefCell::new(None) };
+}
+
+/// A block scratch taken from this thread's spare (or new), given back when dropped.
+struct ReusedScratch(BlockScratch);
+
+impl ReusedScratch {
+    fn take(chain: &Chain) -> Self {
+        let spare = BLOCK_SCRATCH.try_with(|c| c.borrow_mut().take()).ok().flatten();
+        let fits = spare.filter(|s| s.n_links() == chain.n_links());
+        ReusedScratch(fits.unwrap_or_else(|| BlockScratch::new(chain)))
+    }
+}
+
+impl Drop for ReusedScratch {
+    fn drop(&mut self) {
+        let s = std::mem::replace(&mut self.0, BlockScratch::empty());
+        // During thread teardown the slot may be gone: the scratch is then just freed.
+        let _ = BLOCK_SCRATCH.try_with(|c| *c.borrow_mut() = Some(s));
+    }
+}
+
+impl std::ops::Deref for ReusedScratch {
+    type Target = BlockScratch;
+    fn deref(&self) -> &BlockScratch {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for ReusedScratch {
+    fn deref_mut(&mut self) -> &mut BlockScratch {
+        &mut self.0
+    }
 }
 
 /// [`inverse_dynamics_into`] with the scalar kernel of [`crate::engine`], one sample at a

@@ -233,6 +233,26 @@ pub struct BlockScratch {
 }
 
 impl BlockScratch {
+    /// The number of links of the chains this scratch fits.
+    pub fn n_links(&self) -> usize {
+        self.u.len().saturating_sub(2)
+    }
+
+    /// A scratch that fits no chain, allocating nothing (a placeholder).
+    pub(crate) fn empty() -> Self {
+        BlockScratch {
+            u: Vec::new(),
+            j: Vec::new(),
+            ac: Vec::new(),
+            d: Vec::new(),
+            m_own: Vec::new(),
+            prefix: Vec::new(),
+            fm: Vec::new(),
+            tm: Vec::new(),
+            bad: F::zero(),
+        }
+    }
+
     /// Scratch sized for a chain.
     pub fn new(chain: &Chain) -> Self {
         let b = chain.n_links() + 2;
@@ -319,7 +339,7 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
     /// this chain (both are checked).
     pub fn run(&self, sc: &mut BlockScratch, start: usize, end: usize, out: OutputsMut<'_>) -> Result<()> {
         let n = self.chain.n_links();
-        crate::batch::check_run(self.n_samples, start, end, sc.u.len() - 2, n, &out)?;
+        crate::batch::check_run(self.n_samples, start, end, sc.n_links(), n, &out)?;
         self.run_unchecked(sc, start, end, out)
     }
 
