@@ -865,8 +865,8 @@ def main() -> None:
             "pin batched 1t", "pin rnea loop", "mujoco loop", "numpy", "floor", "floor+alloc"]
     cols = [c for c in cols if any(c in r["res"] for r in rows)]
     header = ["n", "N"] + [f"{c}" for c in cols] + [
-        "pin batched / jl 1t", "numpy / jl 1t", "jl 1t / floor", "jl 1t / jl 2t", "jl 1t / rust 1t",
-        "jl 1t out= / rust 1t", "others' load"]
+        "pin batched / jl 1t", "pin batched / jl 1t out=", "numpy / jl 1t", "jl 1t / floor", "jl 1t / jl 2t",
+        "jl 1t out= / jl 2t out=", "jl 1t / rust 1t", "jl 1t out= / rust 1t", "others' load"]
     out = []
     out.append("| " + " | ".join(header) + " |")
     out.append("|" + "|".join("---:" for _ in header) + "|")
@@ -874,9 +874,11 @@ def main() -> None:
         g = r["res"].get
         cells = [str(r["n"]), f"{r['N']:,}"] + [fmt_ns(g(c)) for c in cols] + [
             fmt_ratio(g("pin batched 1t"), g("jointload 1t")),
+            fmt_ratio(g("pin batched 1t"), g("jl 1t out=")),
             fmt_ratio(g("numpy"), g("jointload 1t")),
             fmt_ratio(g("jointload 1t"), g("floor")),
             fmt_ratio(g("jointload 1t"), g("jointload 2t")),
+            fmt_ratio(g("jl 1t out="), g("jl 2t out=")),
             fmt_ratio(g("jointload 1t"), g("rust 1t")),
             fmt_ratio(g("jl 1t out="), g("rust 1t")),
             f"{r['others']:.0%}",
@@ -902,24 +904,33 @@ def main() -> None:
     def ratio(a, b):
         return a / b if a is not None and b is not None and b > 0 else None
 
-    fl = [(n, ratio(v.get("jointload 1t"), v.get("floor"))) for n, v in by_n.items()]
-    fl = [(n, x) for n, x in fl if x is not None]
-    if fl:
-        worst = max(fl, key=lambda t: t[1])
-        verdict.append(f"- Within 2× of the memory floor (1 thread): {'MET' if worst[1] <= 2 else 'NOT MET'} — "
-                       f"jl 1t / floor = " + ", ".join(f"{x:.2f}× (n={n})" for n, x in fl))
+    # Each target is assessed for both calls: into preallocated arrays (out=, like Pinocchio's
+    # rneaInParallel into tau and like the Rust bench) and returning a fresh result.
+    calls = [("out=", "jl 1t out=", "jl 2t out="), ("fresh result", "jointload 1t", "jointload 2t")]
+    calls = [c for c in calls if any(c[1] in v for v in by_n.values())]
+
+    def assess(title: str, values, ok, fmt) -> None:
+        parts = []
+        for label, xs in values:
+            xs = [(n, x) for n, x in xs if x is not None]
+            if xs:
+                verdict_ = "MET" if all(ok(x) for _, x in xs) else "NOT MET"
+                parts.append(f"{label}: {verdict_} — " + ", ".join(f"{fmt(x)} (n={n})" for n, x in xs))
+        if parts:
+            verdict.append(f"- {title}: " + "; ".join(parts))
+
+    assess("Within 2× of the memory floor (1 thread; jl / floor)",
+           [(lab, [(n, ratio(v.get(c1), v.get("floor"))) for n, v in by_n.items()]) for lab, c1, _ in calls],
+           lambda x: x <= 2, lambda x: f"{x:.2f}×")
     for n0, target in ((3, 20), (48, 10)):
         v = by_n.get(n0)
         if v and "pin batched 1t" in v:
-            x = ratio(v["pin batched 1t"], v["jointload 1t"])
-            verdict.append(f"- ≥ {target}× faster than Pinocchio rneaInParallel (1 thread) at n = {n0}: "
-                           f"{'MET' if x >= target else 'NOT MET'} — {x:.1f}×")
-    nr = [(n, ratio(v.get("numpy"), v.get("jointload 1t"))) for n, v in by_n.items()]
-    nr = [(n, x) for n, x in nr if x is not None]
-    if nr:
-        worst = min(nr, key=lambda t: t[1])
-        verdict.append(f"- ≥ 20× faster than numpy: {'MET' if worst[1] >= 20 else 'NOT MET'} — "
-                       + ", ".join(f"{x:.1f}× (n={n})" for n, x in nr))
+            assess(f"≥ {target}× faster than Pinocchio rneaInParallel (1 thread) at n = {n0}",
+                   [(lab, [(n0, ratio(v["pin batched 1t"], v.get(c1)))]) for lab, c1, _ in calls],
+                   lambda x, t=target: x >= t, lambda x: f"{x:.1f}×")
+    assess("≥ 20× faster than numpy",
+           [(lab, [(n, ratio(v.get("numpy"), v.get(c1))) for n, v in by_n.items()]) for lab, c1, _ in calls],
+           lambda x: x >= 20, lambda x: f"{x:.1f}×")
     ns_ = sorted(by_n)
     if len(ns_) >= 3:
         t = np.array([by_n[n]["jointload 1t"] for n in ns_])
@@ -933,14 +944,12 @@ def main() -> None:
                        f"and ns/link within 1.5× for n ≥ 6): {'MET' if lin else 'NOT MET'} — slope {slope:.2f} over "
                        f"n = {ns_[0]}..{ns_[-1]}, {slope_big:.2f} over n ≥ 6; ns per link: "
                        + ", ".join(f"{x:.1f} (n={n})" for n, x in zip(ns_, per_link)))
-    tr = [(n, ratio(v.get("jointload 1t"), v.get("jointload 2t"))) for n, v in by_n.items()]
-    tr = [(n, x) for n, x in tr if x is not None]
-    big_enough = all(r["N"] >= 100_000 for r in rows)
-    if tr:
-        worst = min(tr, key=lambda t: t[1])
-        verdict.append(f"- 2 threads ≥ 1.8× one thread for N ≥ 10^5: "
-                       f"{('MET' if worst[1] >= 1.8 else 'NOT MET') if big_enough else 'N < 10^5 in this run: not assessed'} — "
-                       + ", ".join(f"{x:.2f}× (n={n})" for n, x in tr))
+    if all(r["N"] >= 100_000 for r in rows):
+        assess("2 threads ≥ 1.8× one thread for N ≥ 10^5",
+               [(lab, [(n, ratio(v.get(c1), v.get(c2))) for n, v in by_n.items()]) for lab, c1, c2 in calls],
+               lambda x: x >= 1.8, lambda x: f"{x:.2f}×")
+    else:
+        verdict.append("- 2 threads ≥ 1.8× one thread for N ≥ 10^5: N < 10^5 in this run: not assessed")
     pr = [(n, ratio(v.get("jointload 1t"), v.get("rust 1t")), ratio(v.get("jl 1t out="), v.get("rust 1t")))
           for n, v in by_n.items()]
     pr = [t for t in pr if t[1] is not None]
