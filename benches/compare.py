@@ -492,7 +492,9 @@ def build_rust() -> Path | None:
     if r.returncode != 0:
         die("cargo build --release --example profile_totals failed:\n" + r.stdout[-3000:])
     meta = subprocess.run([cargo, "metadata", "--format-version", "1", "--no-deps"], cwd=ROOT,
-                          stdout=subprocess.PIPE, text=True, check=True)
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if meta.returncode != 0:
+        die("cargo metadata failed:\n" + meta.stdout[-3000:])
     exe = Path(json.loads(meta.stdout)["target_directory"]) / "release" / "examples" / "profile_totals"
     if not exe.exists():
         die(f"built the Rust kernel but found no {exe}")
@@ -502,7 +504,9 @@ def build_rust() -> Path | None:
 def run_rust(exe: Path, n: int, big_n: int, repeats: int, threads: int) -> float:
     """Best ns/sample of the Rust kernel over `repeats` (it inherits this thread's affinity)."""
     r = subprocess.run([str(exe), str(n), str(big_n), str(repeats), str(threads)], stdout=subprocess.PIPE,
-                       text=True, check=True)
+                       stderr=subprocess.STDOUT, text=True)
+    if r.returncode != 0:
+        die(f"{exe.name} {n} {big_n} failed:\n" + r.stdout[-3000:])
     m = re.search(r"best ([0-9.]+) ns/sample", r.stdout)
     if m is None:
         die(f"unexpected output from {exe.name}: {r.stdout!r}")
@@ -643,7 +647,7 @@ def main() -> None:
         OUT_OK = False
     rust = None if args.no_rust or "jointload" in args.skip else build_rust()
     if rust is not None:
-        machine.append(f"Rust kernel: {rust.relative_to(ROOT)} (cargo build --release --example profile_totals)")
+        machine.append(f"Rust kernel: {os.path.relpath(rust, ROOT)} (cargo build --release --example profile_totals)")
 
     rows = []
     overheads = {}
@@ -652,7 +656,7 @@ def main() -> None:
         # bytes per sample: 3n inputs + jointload's outputs (it returns all 8 output arrays,
         # 11n + 2 doubles, and keeps a copy of theta: n doubles) + the floor's copy (3n) + the
         # out= buffers (3n).
-        per_sample_bytes = 8 * (3 * n + 12 * n + 2 + 3 * n + 3 * n)
+        per_sample_bytes = 8 * (3 * n + 12 * n + 2 + 3 * n + 3 * n)  # (the Rust run comes after, alone)
         big_n = int(min(args.samples, args.max_gb * 1e9 // per_sample_bytes))
         big_n = max(big_n, min(args.samples, 1000))
         # slower peers: fewer samples at large n, still far beyond cache for the batched ones
@@ -740,6 +744,7 @@ def main() -> None:
         # ---------------- timers ----------------
         timers: list[Timer] = []
         fast, slow = args.repeats, min(3, args.repeats)
+        bufs = None
 
         def jl_call(threads: int, totals: bool = True, th=theta, td=theta_dot, tdd=theta_ddot):
             kw = TOTALS if totals else {}
@@ -752,7 +757,8 @@ def main() -> None:
         timers.append(Timer("jointload 1t", jl_call(1), big_n, fast, 1))
         timers.append(Timer("jointload 2t", jl_call(2), big_n, fast, 2))
         if TOTALS and OUT_OK:
-            bufs = {"joint_torque": np.zeros((big_n, n)), "joint_force": np.zeros((big_n, n, 2))}
+            # ones, not zeros: calloc'd zeros would leave the first touch to the first timing
+            bufs = {"joint_torque": np.ones((big_n, n)), "joint_force": np.ones((big_n, n, 2))}
 
             def jl_out(threads: int, th=theta, td=theta_dot, tdd=theta_ddot, b=bufs):
                 def f():
@@ -856,6 +862,7 @@ def main() -> None:
         print(f"(n = {n} took {time.perf_counter() - t0:.0f} s)")
         sys.stdout.flush()
         del x, theta, theta_dot, theta_ddot, floor_out, timers, q_all, v_all, a_all
+        bufs = None
         gc.collect()
 
     # ---------------- report ----------------
@@ -958,6 +965,8 @@ def main() -> None:
         big_enough = all(r["N"] >= 950_000 for r in rows)
         worst_out = max((t[2] for t in pr if t[2] is not None), default=None)
         met = worst_out is not None and worst_out <= 1.10
+        if worst_out is None:
+            big_enough = False  # no out= in this jointload: nothing like-for-like to assess
         verdict.append(
             "- Python within 10 % of the Rust kernel at N = 10^6 (1 thread; the Rust run writes into "
             "preallocated outputs, so the like-for-like Python call is out=): "
@@ -974,8 +983,10 @@ def main() -> None:
         *[f"- NOTE: {m}" for m in notes],
         "",
         "ns per sample, best of repeats, float64, C-ordered (N, n) inputs; jointload: totals "
-        "(joint_torque and joint_force) through Python (jl 1t all outputs: the default call, every output "
-        "of SPEC §3); Pinocchio/MuJoCo: torques only; floor: "
+        "(joint_torque and joint_force) through Python, returning a fresh result (jointload 1t/2t) or into "
+        "preallocated arrays (jl 1t/2t out=); rust 1t/2t: the Rust kernel alone (examples/profile_totals, "
+        "outputs preallocated); jl 1t all outputs: the default call, every output "
+        "of SPEC §3; Pinocchio/MuJoCo: torques only; floor: "
         "copying 3n doubles in and 3n out per sample into a preallocated buffer (floor+alloc: into a fresh array). "
         "others' load: share of all CPUs used by other processes during that n's timings (should be ~0 %).",
         "",

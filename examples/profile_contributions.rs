@@ -20,9 +20,10 @@ fn main() {
     };
     let case = seeded_case(n, big_n, true, 42);
     let (ns, nm) = (sources(&case.chain).len(), case.chain.n_muscles());
-    let mut tq = vec![0.0; big_n * n * ns];
-    let mut fc = vec![0.0; 2 * big_n * n * ns];
-    let mut mt = vec![0.0; big_n * n * nm];
+    // Ones, not zeros: calloc'd zeros would leave the first touch to the first repeat.
+    let mut tq = vec![1.0; big_n * n * ns];
+    let mut fc = vec![1.0; 2 * big_n * n * ns];
+    let mut mt = vec![1.0; big_n * n * nm];
     let bytes = 8 * (tq.len() + fc.len() + mt.len());
     let o = Options { formulation, parallelism: Parallelism::Sequential };
     let (mut best, mut floor) = (f64::INFINITY, f64::INFINITY);

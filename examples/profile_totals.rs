@@ -15,8 +15,9 @@ fn main() {
     let threads = a.get(3).copied().unwrap_or(1);
     let case = seeded_case(n, big_n, false, 42);
     let inputs = Inputs::new(&case.theta, &case.theta_dot, &case.theta_ddot);
-    let mut tau = vec![0.0; big_n * n];
-    let mut phi = vec![0.0; 2 * big_n * n];
+    // Ones, not zeros: calloc'd zeros would leave the first touch to the first repeat.
+    let mut tau = vec![1.0; big_n * n];
+    let mut phi = vec![1.0; 2 * big_n * n];
     let parallelism = if threads == 1 { Parallelism::Sequential } else { Parallelism::Threads(threads) };
     let o = Options { formulation: Formulation::Distal, parallelism };
     let (mut best, mut total) = (f64::INFINITY, 0.0);

@@ -107,8 +107,15 @@ def test_out_argument_errors_name_the_array_and_what_was_wrong() -> None:
         bad({"joint_force": ok})
     with pytest.raises(jl.InputError, match=r'^out\["joint_torque"\]: expected a numpy.ndarray of dtype float64.*float32'):
         bad({"joint_torque": ok.astype(np.float32)})
-    with pytest.raises(jl.InputError, match=r'^out\["joint_torque"\]: expected a numpy.ndarray.*list'):
+    with pytest.raises(TypeError, match=r'^out\["joint_torque"\]: expected a numpy.ndarray of dtype float64, found list'):
         bad({"joint_torque": ok.tolist()})
+    # The same number of values in another shape is still the wrong shape.
+    with pytest.raises(jl.ShapeError, match=r'^out\["joint_torque"\]: expected shape \(6, %d\)' % n):
+        bad({"joint_torque": np.empty((n, 6))})
+    with pytest.raises(jl.ShapeError, match=r'^out\["joint_torque"\]: expected shape \(6, %d\)' % n):
+        bad({"joint_torque": np.empty(6 * n)})
+    with pytest.raises(jl.InputError, match=r'^out\["joint_torque"\]: expected a numpy.ndarray of dtype float64 \(native byte order\)'):
+        bad({"joint_torque": np.empty((6, n), dtype=">f8")})
     if n > 1:
         with pytest.raises(jl.InputError, match=r'^out\["joint_torque"\]: .*found one that is not C-contiguous'):
             bad({"joint_torque": np.empty((n, 6)).T})
@@ -119,10 +126,17 @@ def test_out_argument_errors_name_the_array_and_what_was_wrong() -> None:
     # Sharing memory with an input or with another output.
     with pytest.raises(jl.InputError, match=r'^out\["joint_torque"\]: expected an array that shares no memory with the inputs or the other outputs, found one that overlaps theta_dot$'):
         bad({"joint_torque": td})
+    # Views of one buffer: disjoint ones are fine, overlapping ones are not.
+    pool = np.empty((3, 6, n, 2))
+    res = bad({"joint_force": pool[0], "intersegmental_force": pool[2]})
+    assert res.joint_force.base is pool and np.array_equal(pool[0], res.joint_force)
+    flat = np.empty(2 * 6 * n * 2)
+    with pytest.raises(jl.InputError, match=r'found one that overlaps out\["joint_force"\]$'):
+        bad({"joint_force": flat[: 6 * n * 2].reshape(6, n, 2), "intersegmental_force": flat[2 : 2 + 6 * n * 2].reshape(6, n, 2)})
     both = np.empty((6, n, 2))
     with pytest.raises(jl.InputError, match=r'^out\["intersegmental_force"\]: .*found one that overlaps out\["joint_force"\]$'):
         bad({"joint_force": both, "intersegmental_force": both})
-    # Nothing was written by a call that raised.
+    # A call rejected while its arguments are checked writes nothing.
     before = ok.copy()
     with pytest.raises(jl.ShapeError):
         chain.inverse_dynamics(th, td, tdd[:, :0], out={"joint_torque": ok})
@@ -147,8 +161,11 @@ def test_a_result_of_out_refers_to_theta_and_one_without_copies_it() -> None:
     n = spec.n
     th = s.theta.copy()
     tau = np.empty((7, n))
-    viewed = chain.inverse_dynamics(th, s.theta_dot, s.theta_ddot, out={"joint_torque": tau}, **s.kwargs())
+    phi = np.empty((7, n, 2))
+    viewed = chain.inverse_dynamics(th, s.theta_dot, s.theta_ddot, out={"joint_force": phi}, **s.kwargs())
     copied = chain.inverse_dynamics(th, s.theta_dot, s.theta_ddot, **s.kwargs())
+    # Only joint_torque given: the result's joint_force is its own, and so is its theta.
+    own = chain.inverse_dynamics(th, s.theta_dot, s.theta_ddot, out={"joint_torque": tau}, **s.kwargs())
     before = viewed.joint_force_in_link_frame().copy()
     assert before.tobytes() == copied.joint_force_in_link_frame().tobytes()
     # The oracle of the rotation: (compression, shear) of -F on link k, in its frame at theta_k.
@@ -161,9 +178,58 @@ def test_a_result_of_out_refers_to_theta_and_one_without_copies_it() -> None:
     after = viewed.joint_force_in_link_frame()
     np.testing.assert_allclose(after, resolve(th, viewed.joint_force), rtol=0, atol=1e-9)
     assert copied.joint_force_in_link_frame().tobytes() == before.tobytes()
+    assert own.joint_force_in_link_frame().tobytes() == before.tobytes()
     # numpy refuses to resize a theta the result holds in place.
     flat = np.zeros((7, n))
-    held = chain.inverse_dynamics(flat, s.theta_dot, s.theta_ddot, out={"joint_torque": tau})
+    held = chain.inverse_dynamics(flat, s.theta_dot, s.theta_ddot, out={"joint_force": phi})
     with pytest.raises(ValueError, match="reference"):
         flat.resize((8, n))
     assert held.joint_force_in_link_frame().shape == (7, n, 2)
+
+
+def test_out_with_contributions_and_the_proximal_formulation() -> None:
+    spec, chain, s = case(1, 600)
+    n = spec.n
+    for formulation in ("distal", "proximal"):
+        tau = np.full((600, n), 7.25e300)
+        phi = np.full((600, n, 2), 7.25e300)
+        kw = dict(formulation=formulation, contributions=True, **s.kwargs())
+        res = chain.inverse_dynamics(s.theta, s.theta_dot, s.theta_ddot, out={"joint_torque": tau, "joint_force": phi}, **kw)
+        fresh = chain.inverse_dynamics(s.theta, s.theta_dot, s.theta_ddot, **kw)
+        assert res.joint_torque is tau and res.joint_force is phi
+        for name in jl.OUTPUTS + ("joint_torque_contributions", "joint_force_contributions", "muscle_torque_contributions"):
+            assert getattr(res, name).tobytes() == getattr(fresh, name).tobytes(), (formulation, name)
+        assert res.joint_force_contributions_in_link_frame().tobytes() == fresh.joint_force_contributions_in_link_frame().tobytes()
+    # With contributions the result keeps its own theta: changing the caller's does not matter.
+    th = s.theta.copy()
+    res = chain.inverse_dynamics(th, s.theta_dot, s.theta_ddot, out={"joint_force": phi}, contributions=True, **s.kwargs())
+    before = res.joint_force_contributions_in_link_frame().copy()
+    th += 1.0
+    assert res.joint_force_contributions_in_link_frame().tobytes() == before.tobytes()
+
+
+def test_an_out_array_resized_since_the_call_is_a_shape_error() -> None:
+    spec, chain, s = case(2, 5)
+    n = spec.n
+    tau = np.empty((5, n))
+    res = chain.inverse_dynamics(s.theta, s.theta_dot, s.theta_ddot, out={"joint_torque": tau}, contributions=True, **s.kwargs())
+    assert res.contributions_table(1, "torque").shape[0] == 5
+    tau.resize((9, n), refcheck=False)  # the caller's array, grown in place behind the result's back
+    with pytest.raises(jl.ShapeError, match=r"^joint_torque: expected the %d contiguous values this result was computed with, found %d values" % (5 * n, 9 * n)):
+        res.contributions_table(1, "torque")
+
+
+def test_a_call_failing_on_coincident_attachments_has_written_the_batch() -> None:
+    # The origin on link 1 at (0.3, 0) and the insertion at link 2's origin: they coincide.
+    chain = jl.Chain(
+        [jl.Link("a", length=0.3, mass=1.0, com=(0.1, 0.0), inertia=0.01), jl.Link("b", length=0.3, mass=1.0, com=(0.1, 0.0), inertia=0.01)],
+        muscles=[jl.Muscle("short", origin=("a", (0.3, 0.0)), insertion=("b", (0.0, 0.0)))],
+    )
+    theta = np.array([[0.1, 0.2], [0.5, -0.4], [1.0, 0.3]])
+    bufs = {"joint_force": np.full((3, 2, 2), 7.25e300), "muscle_torque": np.full((3, 2), 7.25e300)}
+    with pytest.raises(jl.InputError, match="coincident"):
+        chain.inverse_dynamics(theta, theta, theta, muscle_forces=[[10.0], [0.0], [5.0]], out=bufs)
+    # The muscle adds nothing where it has no line of action: as if its tension were zero.
+    expected = chain.inverse_dynamics(theta, theta, theta, muscle_forces=[[0.0], [0.0], [0.0]])
+    for name, buf in bufs.items():
+        assert buf.tobytes() == getattr(expected, name).tobytes(), name

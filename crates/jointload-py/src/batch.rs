@@ -4,11 +4,13 @@
 //! While attached to the interpreter: every argument is converted to a C-contiguous, aligned
 //! float64 array (without a copy when it already is one), its shape is checked against
 //! theta's batch shape, the options are parsed, and the outputs asked for are created as
-//! zeroed numpy arrays of their final shape (`calloc`: large ones are not written twice). Then
-//! the interpreter is released (`Python::detach`) for the whole batch: the core writes the
-//! totals ([`jointload::inverse_dynamics_into`]) and, when asked, the per-source contributions
+//! zeroed numpy arrays of their final shape (`calloc`: large ones are not written twice), or
+//! taken from the caller's `out=` arrays (checked and borrowed for writing). Then the
+//! interpreter is released (`Python::detach`) for the whole batch: the core writes the totals
+//! ([`jointload::inverse_dynamics_into`]) and, when asked, the per-source contributions
 //! ([`jointload::contributions_into`]) straight into those arrays, reading zero-copy views of
-//! the inputs. The arrays are then made read-only and returned: no copy of any output.
+//! the inputs. The arrays made by the call are then made read-only and returned: no copy of
+//! any output.
 //!
 //! The fixed cost of a call is kept to a few microseconds: arrays that are already C-ordered,
 //! aligned, native float64 are used as they are (no `numpy.asarray` call), error messages are
@@ -234,14 +236,16 @@ fn parse_out<'py>(
         }
         let argument = format!("out[{name:?}]");
         // No conversion: results written into a converted copy would be lost.
-        let array = value.cast::<PyArrayDyn<f64>>().map_err(|_| {
-            InputError::new_err(format!(
-                "{argument}: expected a numpy.ndarray of dtype float64 (native byte order), found {}",
-                match value.getattr("dtype") {
-                    Ok(d) => format!("{} of dtype {}", type_name(&value), d),
-                    Err(_) => type_name(&value),
-                }
-            ))
+        let array = value.cast::<PyArrayDyn<f64>>().map_err(|_| match value.getattr("dtype") {
+            // An array of another dtype: a value outside the domain; anything else: a wrong type.
+            Ok(d) => InputError::new_err(format!(
+                "{argument}: expected a numpy.ndarray of dtype float64 (native byte order), found {} of dtype {d}",
+                type_name(&value)
+            )),
+            Err(_) => PyTypeError::new_err(format!(
+                "{argument}: expected a numpy.ndarray of dtype float64, found {}",
+                type_name(&value)
+            )),
         })?;
         if !usable(array) || !writeable(array) {
             return Err(InputError::new_err(format!(
@@ -383,9 +387,10 @@ struct Raw {
     len: usize,
 }
 
-// SAFETY: a `Raw` is the only handle on the data of an array created by `zeros` and not yet
-// shown to Python, or of a caller's `out=` array borrowed for writing (its numpy-crate guard is
-// held until the core is done, and it shares no memory with the inputs or the other outputs);
+// SAFETY: a `Raw` is either the only handle on the data of an array created by `zeros` and not
+// yet shown to Python, or the data of a caller's `out=` array borrowed exclusively for writing
+// (its numpy-crate guard is held until the core is done, and it was checked to share no memory
+// with the inputs or the other outputs);
 // it is written on one thread at a time (inside `detach`, through the slice of `Raw::slice`),
 // and the array outlives that (it is held by the caller). As for the inputs, Python code on
 // another thread that writes the same arrays during the call races with the core, as it would
@@ -570,9 +575,18 @@ pub fn inverse_dynamics<'py>(
                 )));
             }
         }
+        // Converting the inputs may have run Python code (`__array__`): check the kind again.
+        if !usable(&array) || !writeable(&array) {
+            return Err(InputError::new_err(format!(
+                "{argument}: expected a writeable, C-contiguous, aligned array, found one that changed during the call"
+            )));
+        }
         // Also registers the write with the numpy crate's borrow tracking (other extensions).
         let guard = array.try_readwrite().map_err(|e| {
-            InputError::new_err(format!("{argument}: expected an array that is not borrowed elsewhere, found {e}"))
+            InputError::new_err(format!(
+                "{argument}: expected an array nothing else is reading or writing (no input or other out= array \
+                 shares its memory), found it borrowed ({e})"
+            ))
         })?;
         out_spans.push((argument, here));
         written.push(guard);
@@ -602,11 +616,13 @@ pub fn inverse_dynamics<'py>(
     let mut raw_contributions = contributions.as_ref().map(|c| [Raw::of(&c[0]), Raw::of(&c[1]), Raw::of(&c[2])]);
 
     // The link frames of joint_force_in_link_frame and of the contributions; neither can be
-    // asked for without joint_force or the contributions, so no copy is made then. With out=,
-    // the result is a view of the caller's arrays and refers to theta instead. The copy is a
-    // numpy array like the outputs (large ones get huge pages: fewer page faults than a Vec).
-    let by_reference = given.iter().any(Option::is_some);
-    let snapshot = if (selected[1] || joints.is_some()) && !by_reference {
+    // asked for without joint_force or the contributions, so theta is not kept then. When the
+    // only link-frame data is the caller's own out= joint_force, the result refers to the
+    // theta the call read, as it refers to that array; otherwise it keeps a copy. The copy is
+    // a numpy array like the outputs (large ones get huge pages: fewer page faults than a Vec).
+    let needs_theta = selected[1] || joints.is_some();
+    let by_reference = needs_theta && given[1].is_some() && joints.is_none();
+    let snapshot = if needs_theta && !by_reference {
         Some(zeros(py, theta.shape(), "theta (the result's copy)", &no_hint)?)
     } else {
         None
@@ -725,8 +741,9 @@ impl Component {
     }
 }
 
-/// The outputs of `Chain.inverse_dynamics` for a batch (SPEC §3), as read-only float64 arrays
-/// with theta's batch shape `...` in front. Joint k is stored at index k-1.
+/// The outputs of `Chain.inverse_dynamics` for a batch (SPEC §3), as float64 arrays with
+/// theta's batch shape `...` in front: read-only, except those the caller gave with out=,
+/// which are the caller's own arrays. Joint k is stored at index k-1.
 ///
 /// joint_torque (..., n): tau_k required by the dynamics, the counter-clockwise moment about
 /// J_k that the actuators spanning joint k exert on links k..n (Eq. 23 distal / 24 proximal).
@@ -780,9 +797,10 @@ pub struct PyInverseDynamics {
     joints: Option<Py<PyTuple>>,
     batch: Vec<usize>,
     n_links: usize,
-    /// theta: the link frames of the joint forces. A read-only copy made by the call, or with
-    /// out= the theta the call read (the caller's array, or the float64 copy made of it); None
-    /// when no link-frame method can be called.
+    /// theta: the link frames of the joint forces. A read-only copy made by the call, or, when
+    /// joint_force was the caller's out= array (and no contributions were computed), the theta
+    /// the call read (the caller's array, or the float64 copy made of it); None when no
+    /// link-frame method can be called.
     theta: Option<Py<PyArrayDyn<f64>>>,
     /// The chain the batch ran on (its link count, names; shared, not copied).
     chain: Arc<Chain>,
@@ -879,18 +897,12 @@ impl PyInverseDynamics {
         side: Side,
         angles: Option<&[f64]>,
     ) -> PyResult<Vec<f64>> {
-        let guard = self.theta.as_ref().map(|a| view(py, a)).transpose()?;
+        let len = self.n_samples() * self.n_links;
+        let guard = self.theta.as_ref().map(|a| view(py, a, len, "theta")).transpose()?;
         let theta: &[f64] = match &guard {
             Some(g) => g.as_slice()?,
             None => &[],
         };
-        if theta.len() != self.n_samples() * self.n_links {
-            return Err(shape(
-                "theta",
-                format!("the {} angles this result was computed from", self.n_samples() * self.n_links),
-                format!("{} angles: the theta array given with out= was reshaped since", theta.len()),
-            ));
-        }
         let chain = &self.chain;
         let out = py.detach(|| {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -902,9 +914,24 @@ impl PyInverseDynamics {
     }
 }
 
-/// A read-only view of an array the result holds.
-fn view<'py>(py: Python<'py>, a: &Py<PyArrayDyn<f64>>) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
-    a.bind(py).try_readonly().map_err(PyErr::from)
+/// A read-only view of an array the result holds, `len` values long. The caller's out= arrays
+/// (and theta) stay the caller's: one resized in place since the call is a ShapeError.
+fn view<'py>(
+    py: Python<'py>,
+    a: &Py<PyArrayDyn<f64>>,
+    len: usize,
+    name: &str,
+) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+    let g = a.bind(py).try_readonly().map_err(PyErr::from)?;
+    let found = g.len();
+    if found != len || g.as_slice().is_err() {
+        return Err(shape(
+            name,
+            format!("the {len} contiguous values this result was computed with"),
+            format!("{found} values: the array was resized since the call"),
+        ));
+    }
+    Ok(g)
 }
 
 #[pymethods]
@@ -981,7 +1008,7 @@ impl PyInverseDynamics {
         let n = self.n_links;
         let angles = parse_frame_angle(py, frame_angle, n, "one angle per joint")?;
         let force = self.computed(&self.joint_force, "joint_force", "joint_force_in_link_frame")?;
-        let force_guard = view(py, force)?;
+        let force_guard = view(py, force, self.n_samples() * n * 2, "joint_force")?;
         let joints: Vec<usize> = (1..=n).collect();
         let out = self.resolve(py, force_guard.as_slice()?, &joints, 1, side, angles.as_deref())?;
         let full: Vec<usize> = self.batch.iter().copied().chain([n, 2]).collect();
@@ -1007,7 +1034,7 @@ impl PyInverseDynamics {
         let (joints, ns) = self.rows("joint_force_contributions_in_link_frame")?;
         let angles = parse_frame_angle(py, frame_angle, joints.len(), "one angle per joint of `joints`")?;
         let force = self.joint_force_contributions.as_ref().ok_or_else(internal_error)?;
-        let force_guard = view(py, force)?;
+        let force_guard = view(py, force, self.n_samples() * joints.len() * ns * 2, "joint_force_contributions")?;
         let out = self.resolve(py, force_guard.as_slice()?, joints, ns, side, angles.as_deref())?;
         let full: Vec<usize> = self.batch.iter().copied().chain([joints.len(), ns, 2]).collect();
         to_array(py, out, &full)
@@ -1094,23 +1121,36 @@ impl PyInverseDynamics {
         };
         match component {
             Component::Torque | Component::MuscleTorque => {
-                let (c, total) = if component == Component::Torque {
-                    (self.joint_torque_contributions.as_ref(), self.joint_torque.as_ref())
+                let (c, total, names) = if component == Component::Torque {
+                    (
+                        self.joint_torque_contributions.as_ref(),
+                        self.joint_torque.as_ref(),
+                        ["joint_torque_contributions", "joint_torque"],
+                    )
                 } else {
-                    (self.muscle_torque_contributions.as_ref(), self.muscle_torque.as_ref())
+                    (
+                        self.muscle_torque_contributions.as_ref(),
+                        self.muscle_torque.as_ref(),
+                        ["muscle_torque_contributions", "muscle_torque"],
+                    )
                 };
-                let c = view(py, c.ok_or_else(internal_error)?)?;
+                let c = view(py, c.ok_or_else(internal_error)?, big_n * nj * per, names[0])?;
                 let c = c.as_slice()?;
-                let t = total.map(|t| view(py, t)).transpose()?;
+                let t = total.map(|t| view(py, t, big_n * n, names[1])).transpose()?;
                 let t = t.as_ref().map(|t| t.as_slice()).transpose()?;
                 let total = t.map(|t| move |s: usize| t[s * n + k - 1]);
                 fill(&|s, v| c[(s * nj + jj) * per + v], total.as_ref().map(|f| f as &dyn Fn(usize) -> f64));
             }
             Component::ForceX | Component::ForceY => {
                 let xy = usize::from(component == Component::ForceY);
-                let c = view(py, self.joint_force_contributions.as_ref().ok_or_else(internal_error)?)?;
+                let c = view(
+                    py,
+                    self.joint_force_contributions.as_ref().ok_or_else(internal_error)?,
+                    big_n * nj * ns * 2,
+                    "joint_force_contributions",
+                )?;
                 let c = c.as_slice()?;
-                let t = self.joint_force.as_ref().map(|t| view(py, t)).transpose()?;
+                let t = self.joint_force.as_ref().map(|t| view(py, t, big_n * n * 2, "joint_force")).transpose()?;
                 let t = t.as_ref().map(|t| t.as_slice()).transpose()?;
                 let total = t.map(|t| move |s: usize| t[2 * (s * n + k - 1) + xy]);
                 fill(&|s, v| c[2 * ((s * nj + jj) * per + v) + xy], total.as_ref().map(|f| f as &dyn Fn(usize) -> f64));
@@ -1120,7 +1160,12 @@ impl PyInverseDynamics {
                 let angles = parse_frame_angle(py, frame_angle, 1, "the joint's frame angle")?;
                 let ci = usize::from(component == Component::Shear);
                 // This joint's rows of the contributions (N x 1 x S x 2) and of the total (N x 1 x 2).
-                let c = view(py, self.joint_force_contributions.as_ref().ok_or_else(internal_error)?)?;
+                let c = view(
+                    py,
+                    self.joint_force_contributions.as_ref().ok_or_else(internal_error)?,
+                    big_n * nj * ns * 2,
+                    "joint_force_contributions",
+                )?;
                 let c = c.as_slice()?;
                 let mut rows = Vec::with_capacity(big_n * ns * 2);
                 for s in 0..big_n {
@@ -1129,7 +1174,7 @@ impl PyInverseDynamics {
                 let parts = self.resolve(py, &rows, &[k], ns, side, angles.as_deref())?;
                 let total = match &self.joint_force {
                     Some(f) => {
-                        let f = view(py, f)?;
+                        let f = view(py, f, big_n * n * 2, "joint_force")?;
                         let f = f.as_slice()?;
                         let own: Vec<f64> =
                             (0..big_n).flat_map(|s| [f[2 * (s * n + k - 1)], f[2 * (s * n + k - 1) + 1]]).collect();

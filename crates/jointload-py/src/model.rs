@@ -710,16 +710,22 @@ impl PyChain {
     /// 3 values per link and sample instead of 11 is correspondingly faster.
     ///
     /// out: None (default), or a dict from output names to numpy arrays the outputs are written
-    /// into instead of new arrays: float64, C-contiguous, writeable, of the output's exact shape
-    /// (e.g. (N, n) for joint_torque, (N, n, 2) for joint_force), sharing no memory with the
-    /// inputs or each other; each name must be among the outputs computed. The result's
-    /// attribute is then that same array (left writeable), and the result refers to the theta
-    /// given instead of keeping a copy of it: joint_force_in_link_frame() and
-    /// joint_force_contributions_in_link_frame() read it when called (a result of out= is a
-    /// view of the caller's arrays). Reusing buffers across calls saves
-    /// the allocation and first touch of fresh memory, which for large batches is a good part
-    /// of a call's time. Raises InputError (wrong kind of array, overlap, unknown or
-    /// uncomputed name) or ShapeError (wrong shape).
+    /// into instead of new arrays: float64 in native byte order, C-contiguous, aligned,
+    /// writeable, of the output's exact shape (e.g. (N, n) for joint_torque, (N, n, 2) for
+    /// joint_force), sharing no memory with the inputs or each other; each name must be among
+    /// the outputs computed. The result's attribute is then that same array (left writeable):
+    /// the result is a view of it, and its methods (joint_force_in_link_frame(),
+    /// contributions_table()'s totals) read it when called. When joint_force is one of them
+    /// and contributions=False, the result also refers to the theta the call read instead of
+    /// copying it (the caller's array itself when it was float64 and C-contiguous, else the
+    /// converted copy): joint_force_in_link_frame() reads it when called, so change these
+    /// arrays in place only once done with the result. Reusing buffers across calls saves the
+    /// allocation and first touch of fresh memory, which for large batches is a good part of a
+    /// call's time. If the call raises for coincident muscle attachments, the arrays have
+    /// been written for the whole batch (that muscle adding nothing where it has no line of
+    /// action). Raises TypeError (not a dict, a key not a str, a value not an array),
+    /// InputError (another dtype or layout, read-only, shared memory, an unknown or uncomputed
+    /// name) or ShapeError (wrong shape).
     ///
     /// threads: None uses every core, 1 the calling thread only, k > 1 a pool of k threads (at
     /// most 1024); batches of up to a few hundred samples always run on the calling thread.

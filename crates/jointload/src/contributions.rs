@@ -253,15 +253,15 @@ pub fn contributions_into(
         .enumerate()
         .map(|(c, ((a, b), m))| (c * CHUNK, a, b, m))
         .collect();
+    let sample = match k.formulation {
+        Formulation::Distal => Kernel::sample::<true>,
+        Formulation::Proximal => Kernel::sample::<false>,
+    };
     let run = |(start, mut a, mut b, mut m): Chunk<'_>, sc: &mut Scratch| {
         let end = (start + CHUNK).min(big_n);
         let mut first = Ok(());
         for s in start..end {
             let o = s - start;
-            let sample = match k.formulation {
-                Formulation::Distal => Kernel::sample::<true>,
-                Formulation::Proximal => Kernel::sample::<false>,
-            };
             let r = sample(
                 &k,
                 sc,
@@ -409,8 +409,8 @@ impl Kernel<'_> {
             let mut lanes = crate::simd::F::zero();
             lanes.0[..group.len()].copy_from_slice(group);
             let (sn, cs) = crate::simd::sin_cos(lanes);
-            for l in 0..group.len() {
-                sc.u[1 + i0 * crate::simd::LANES + l] = V2::new(cs.0[l], sn.0[l]);
+            for lane in 0..group.len() {
+                sc.u[1 + i0 * crate::simd::LANES + lane] = V2::new(cs.0[lane], sn.0[lane]);
             }
         }
         let mut j = V2::zeros();
