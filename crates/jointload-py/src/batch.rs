@@ -886,6 +886,11 @@ impl PyInverseDynamics {
         })
     }
 
+    /// The joint force contributions (`len` values: N x J x S x 2), computed by the call.
+    fn force_contributions<'py>(&self, py: Python<'py>, len: usize) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+        view(py, self.joint_force_contributions.as_ref().ok_or_else(internal_error)?, len, "joint_force_contributions")
+    }
+
     /// Resolve `forces` (N x J x per_joint x 2, world frame, Phi_(k-1,k)) as (compression,
     /// shear) on one side of the joints `joints`, detached: the core's `resolve_joint_forces`.
     fn resolve(
@@ -1033,8 +1038,7 @@ impl PyInverseDynamics {
         let side = parse_side(on)?;
         let (joints, ns) = self.rows("joint_force_contributions_in_link_frame")?;
         let angles = parse_frame_angle(py, frame_angle, joints.len(), "one angle per joint of `joints`")?;
-        let force = self.joint_force_contributions.as_ref().ok_or_else(internal_error)?;
-        let force_guard = view(py, force, self.n_samples() * joints.len() * ns * 2, "joint_force_contributions")?;
+        let force_guard = self.force_contributions(py, self.n_samples() * joints.len() * ns * 2)?;
         let out = self.resolve(py, force_guard.as_slice()?, joints, ns, side, angles.as_deref())?;
         let full: Vec<usize> = self.batch.iter().copied().chain([joints.len(), ns, 2]).collect();
         to_array(py, out, &full)
@@ -1143,12 +1147,7 @@ impl PyInverseDynamics {
             }
             Component::ForceX | Component::ForceY => {
                 let xy = usize::from(component == Component::ForceY);
-                let c = view(
-                    py,
-                    self.joint_force_contributions.as_ref().ok_or_else(internal_error)?,
-                    big_n * nj * ns * 2,
-                    "joint_force_contributions",
-                )?;
+                let c = self.force_contributions(py, big_n * nj * ns * 2)?;
                 let c = c.as_slice()?;
                 let t = self.joint_force.as_ref().map(|t| view(py, t, big_n * n * 2, "joint_force")).transpose()?;
                 let t = t.as_ref().map(|t| t.as_slice()).transpose()?;
@@ -1160,12 +1159,7 @@ impl PyInverseDynamics {
                 let angles = parse_frame_angle(py, frame_angle, 1, "the joint's frame angle")?;
                 let ci = usize::from(component == Component::Shear);
                 // This joint's rows of the contributions (N x 1 x S x 2) and of the total (N x 1 x 2).
-                let c = view(
-                    py,
-                    self.joint_force_contributions.as_ref().ok_or_else(internal_error)?,
-                    big_n * nj * ns * 2,
-                    "joint_force_contributions",
-                )?;
+                let c = self.force_contributions(py, big_n * nj * ns * 2)?;
                 let c = c.as_slice()?;
                 let mut rows = Vec::with_capacity(big_n * ns * 2);
                 for s in 0..big_n {
