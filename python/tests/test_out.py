@@ -233,3 +233,21 @@ def test_a_call_failing_on_coincident_attachments_has_written_the_batch() -> Non
     expected = chain.inverse_dynamics(theta, theta, theta, muscle_forces=[[0.0], [0.0], [0.0]])
     for name, buf in bufs.items():
         assert buf.tobytes() == getattr(expected, name).tobytes(), name
+
+
+@pytest.mark.parametrize("name", jl.OUTPUTS)
+def test_every_output_name_is_accepted_and_named_in_errors(name: str) -> None:
+    spec, chain, s = case(3, 4)
+    n = spec.n
+    good = np.empty(shape_of(name, (4,), n))
+    res = chain.inverse_dynamics(s.theta, s.theta_dot, s.theta_ddot, out={name: good}, **s.kwargs())
+    assert getattr(res, name) is good
+    with pytest.raises(jl.ShapeError, match=r'^out\["%s"\]: expected shape' % name):
+        chain.inverse_dynamics(s.theta, s.theta_dot, s.theta_ddot, out={name: np.empty((5,) + good.shape[1:])}, **s.kwargs())
+    # An out= array overlapping theta: both views of one buffer.
+    buf = np.zeros(4 * n + good.size)
+    theta = buf[: 4 * n].reshape(4, n)
+    theta[...] = s.theta
+    clash = buf[4 * n - 1 : 4 * n - 1 + good.size].reshape(good.shape)
+    with pytest.raises(jl.InputError, match=r'^out\["%s"\]: expected an array that shares no memory .*overlaps theta$' % name):
+        chain.inverse_dynamics(theta, s.theta_dot, s.theta_ddot, out={name: clash}, **s.kwargs())

@@ -51,6 +51,18 @@ pub const OUTPUT_NAMES: [&str; 8] = [
     "com_acceleration",
 ];
 
+/// `out[name]` for each of [`OUTPUT_NAMES`]: the argument named in errors about out= arrays.
+const OUT_ARGUMENTS: [&str; 8] = [
+    "out[\"joint_torque\"]",
+    "out[\"joint_force\"]",
+    "out[\"spanning_muscle_force\"]",
+    "out[\"intersegmental_force\"]",
+    "out[\"muscle_torque\"]",
+    "out[\"residual_torque\"]",
+    "out[\"force_residual\"]",
+    "out[\"com_acceleration\"]",
+];
+
 /// Per-sample trailing shape of output `i` of [`OUTPUT_NAMES`] for an `n`-link chain.
 fn output_tail(i: usize, n: usize) -> Vec<usize> {
     match i {
@@ -234,7 +246,7 @@ fn parse_out<'py>(
                 format!("{name:?}, which outputs= leaves out"),
             ));
         }
-        let argument = format!("out[{name:?}]");
+        let argument = OUT_ARGUMENTS[i];
         // No conversion: results written into a converted copy would be lost.
         let array = value.cast::<PyArrayDyn<f64>>().map_err(|_| match value.getattr("dtype") {
             // An array of another dtype: a value outside the domain; anything else: a wrong type.
@@ -547,7 +559,7 @@ pub fn inverse_dynamics<'py>(
     .into_iter()
     .filter_map(|(name, s)| s.map(|s| (name, span(s))))
     .collect();
-    let mut out_spans: Vec<(String, std::ops::Range<usize>)> = Vec::new();
+    let mut out_spans: Vec<(&str, std::ops::Range<usize>)> = Vec::new();
     for (i, slot) in totals.iter_mut().enumerate() {
         if !selected[i] {
             continue;
@@ -557,17 +569,16 @@ pub fn inverse_dynamics<'py>(
             *slot = Some(zeros(py, &with(&tail), OUTPUT_NAMES[i], &no_hint)?);
             continue;
         };
-        let argument = format!("out[{:?}]", OUTPUT_NAMES[i]);
+        let argument = OUT_ARGUMENTS[i];
         let what = || format!("{} for {}", fmt_shape(&tail), OUTPUT_NAMES[i]);
-        check(&argument, &array, &tail, &what)?;
+        check(argument, &array, &tail, &what)?;
         // The core reads the inputs while it writes the outputs: no two may share memory.
         let start = array.data() as usize;
         let here = start..start + array.len() * std::mem::size_of::<f64>();
         if !here.is_empty() {
             let clash = input_spans
                 .iter()
-                .map(|(name, r)| (name.to_string(), r))
-                .chain(out_spans.iter().map(|(name, r)| (name.clone(), r)))
+                .chain(&out_spans)
                 .find(|(_, r)| !r.is_empty() && r.start < here.end && here.start < r.end);
             if let Some((other, _)) = clash {
                 return Err(InputError::new_err(format!(
