@@ -462,13 +462,7 @@ impl Kernel<'_> {
             let d = world(sc, m.proximal, m.proximal_point) - pd;
             let len = d.norm();
             if len <= COINCIDENT_TOLERANCE && err.is_ok() {
-                err = Err(Error::CoincidentAttachments {
-                    sample: s,
-                    muscle: mi,
-                    name: ch.muscle_names()[mi].to_owned(),
-                    distance: len,
-                    tolerance: COINCIDENT_TOLERANCE,
-                });
+                err = Err(Error::coincident_attachments(ch, s, mi, len));
             }
             sc.mf[mi] = (d * (t / len), pd);
         }

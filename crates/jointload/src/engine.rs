@@ -245,13 +245,7 @@ impl<'c, 'i> Kernel<'c, 'i> {
                 let len = dvec.norm();
                 if len <= COINCIDENT_TOLERANCE {
                     if err.is_ok() {
-                        err = Err(Error::CoincidentAttachments {
-                            sample: s,
-                            muscle: mi,
-                            name: ch.muscle_names()[mi].to_owned(),
-                            distance: len,
-                            tolerance: COINCIDENT_TOLERANCE,
-                        });
+                        err = Err(Error::coincident_attachments(ch, s, mi, len));
                     }
                     continue;
                 }

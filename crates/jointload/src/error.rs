@@ -164,6 +164,23 @@ pub enum Error {
 }
 
 impl Error {
+    /// Muscle `muscle` of `chain` has its attachment points `distance` apart in `sample`, no
+    /// more than [`crate::engine::COINCIDENT_TOLERANCE`].
+    pub(crate) fn coincident_attachments(
+        chain: &crate::model::Chain,
+        sample: usize,
+        muscle: usize,
+        distance: f64,
+    ) -> Error {
+        Error::CoincidentAttachments {
+            sample,
+            muscle,
+            name: chain.muscle_names()[muscle].to_owned(),
+            distance,
+            tolerance: crate::engine::COINCIDENT_TOLERANCE,
+        }
+    }
+
     /// The family this error belongs to.
     pub fn kind(&self) -> ErrorKind {
         match self {

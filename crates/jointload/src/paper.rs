@@ -504,13 +504,7 @@ impl State {
             let f_j2j1 = if tension == 0.0 {
                 V2::zeros()
             } else if len <= COINCIDENT_TOLERANCE {
-                return Err(Error::CoincidentAttachments {
-                    sample: sample.index,
-                    muscle: mi,
-                    name: chain.muscle_names()[mi].to_owned(),
-                    distance: len,
-                    tolerance: COINCIDENT_TOLERANCE,
-                });
+                return Err(Error::coincident_attachments(chain, sample.index, mi, len));
             } else {
                 d * (tension / len)
             };

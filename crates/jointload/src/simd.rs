@@ -521,13 +521,7 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
                     } else if len.0[lane] <= COINCIDENT_TOLERANCE {
                         scale.0[lane] = 0.0;
                         if err.is_ok() && lane < valid {
-                            err = Err(Error::CoincidentAttachments {
-                                sample: s0 + lane,
-                                muscle: mi,
-                                name: ch.muscle_names()[mi].to_owned(),
-                                distance: len.0[lane],
-                                tolerance: COINCIDENT_TOLERANCE,
-                            });
+                            err = Err(Error::coincident_attachments(ch, s0 + lane, mi, len.0[lane]));
                         }
                     }
                 }
