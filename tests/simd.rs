@@ -94,3 +94,28 @@ proptest! {
         }
     }
 }
+
+/// A scratch keeps nothing of an earlier batch: after a batch with muscle tensions, a batch
+/// without any (on the same scratch, as a worker thread reuses it) gives the bits that a
+/// fresh scratch gives, and so does a batch whose tensions are all zero.
+#[test]
+fn a_reused_scratch_forgets_the_previous_muscle_loads() {
+    let case = jointload_suite::seeded_case(5, 9, true, 7);
+    assert!(case.chain.n_muscles() > 0 && case.muscle_forces.iter().any(|&t| t > 0.0));
+    let zeros = vec![0.0; case.muscle_forces.len()];
+    let without = jointload::Inputs::new(&case.theta, &case.theta_dot, &case.theta_ddot);
+    let zero_tension = without.muscle_forces(&zeros);
+    let run = |inputs: &jointload::Inputs<'_>, sc: &mut BlockScratch| {
+        let mut out = Outputs::zeros(case.n_samples, case.chain.n_links());
+        let k = BlockKernel::new(&case.chain, inputs, Formulation::Distal).unwrap();
+        k.run(sc, 0, case.n_samples, out.as_mut()).unwrap();
+        out
+    };
+    for later in [&without, &zero_tension] {
+        let fresh = run(later, &mut BlockScratch::new(&case.chain));
+        let mut reused = BlockScratch::new(&case.chain);
+        let loaded = run(&case.inputs(), &mut reused);
+        assert_ne!(loaded.joint_force, fresh.joint_force, "the muscles must change the joint forces");
+        assert_eq!(run(later, &mut reused), fresh);
+    }
+}

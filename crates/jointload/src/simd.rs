@@ -90,7 +90,8 @@ impl F {
     }
 }
 
-/// Sine and cosine of every lane.
+/// Sine and cosine of each of `L` values, and whether any has |x| ≥ [`LARGE`] (whose
+/// results must then be replaced).
 ///
 /// Range reduction by multiples of π/2 in three parts (each exact in its product for
 /// |x| < 2²⁰·π/2), then the classic minimax polynomials on [−π/4, π/4] (the coefficients of
@@ -100,7 +101,7 @@ impl F {
 // The constants are written with every digit of their published form.
 #[allow(clippy::excessive_precision)]
 #[inline(always)]
-pub fn sin_cos(x: F) -> (F, F) {
+fn sin_cos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L], bool) {
     // π/2 = PIO2_1 + PIO2_2 + PIO2_3 + …, each with 33 significant bits (fdlibm's split).
     const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
     const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
@@ -119,24 +120,27 @@ pub fn sin_cos(x: F) -> (F, F) {
     const C4: f64 = -2.755_731_435_139_066_330_35e-7;
     const C5: f64 = 2.087_572_321_298_174_827_90e-9;
     const C6: f64 = -1.135_964_755_778_819_482_65e-11;
-    const LARGE: f64 = 8.0e5;
 
-    let mut s = [0.0; LANES];
-    let mut c = [0.0; LANES];
+    let mut s = [0.0; L];
+    let mut c = [0.0; L];
     let mut large = false;
-    for i in 0..LANES {
-        let xi = x.0[i];
+    for i in 0..L {
+        let xi = x[i];
         let shifted = xi * TWO_OVER_PI + ROUND;
         let q = shifted.to_bits();
         let fnum = shifted - ROUND;
         let y = ((xi - fnum * PIO2_1) - fnum * PIO2_2) - fnum * PIO2_3;
+        // The polynomials in z = y² by Estrin's scheme (pairs of terms, then powers z², z⁴),
+        // whose chain of dependent operations is half as long as Horner's.
         let z = y * y;
-        let r = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
-        let sy = y + (z * y) * (S1 + z * r);
-        let rc = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+        let z2 = z * z;
+        let z4 = z2 * z2;
+        let ps = ((S1 + S2 * z) + z2 * (S3 + S4 * z)) + z4 * (S5 + S6 * z);
+        let sy = y + (z * y) * ps;
+        let pc = ((C1 + C2 * z) + z2 * (C3 + C4 * z)) + z4 * (C5 + C6 * z);
         let hz = 0.5 * z;
         let w = 1.0 - hz;
-        let cy = w + (((1.0 - w) - hz) + z * rc);
+        let cy = w + (((1.0 - w) - hz) + z2 * pc);
         // Quadrant q mod 4: (sin, cos) = (s, c), (c, −s), (−s, −c), (−c, s).
         let swap = q & 1 == 1;
         let (a, b) = if swap { (cy, sy) } else { (sy, cy) };
@@ -146,8 +150,18 @@ pub fn sin_cos(x: F) -> (F, F) {
         c[i] = if cos_neg { -b } else { b };
         large |= xi.abs() >= LARGE;
     }
+    (s, c, large)
+}
+
+/// |x| from which a lane's sine and cosine come from the C library.
+const LARGE: f64 = 8.0e5;
+
+/// Sine and cosine of every lane (see [`sin_cos_lanes`] for the method).
+#[inline(always)]
+pub fn sin_cos(x: F) -> (F, F) {
+    let (s, c, large) = sin_cos_lanes(&x.0);
     if large {
-        large_lanes(x, &mut s, &mut c, LARGE);
+        return large_lanes(x, F(s), F(c), LARGE);
     }
     (F(s), F(c))
 }
@@ -158,12 +172,13 @@ pub fn sin_cos(x: F) -> (F, F) {
 /// slower.
 #[cold]
 #[inline(never)]
-fn large_lanes(x: F, s: &mut [f64; LANES], c: &mut [f64; LANES], large: f64) {
+fn large_lanes(x: F, mut s: F, mut c: F, large: f64) -> (F, F) {
     for i in 0..LANES {
         if x.0[i].abs() >= large {
-            (s[i], c[i]) = x.0[i].sin_cos();
+            (s.0[i], c.0[i]) = x.0[i].sin_cos();
         }
     }
+    (s, c)
 }
 
 /// [`sin_cos`] of one number: the same bits as in a lane of the vectorised kernel.
@@ -227,6 +242,15 @@ pub struct BlockScratch {
     prefix: Vec<V>,
     fm: Vec<V>,
     tm: Vec<F>,
+    /// τ_k and the intersegmental force at joint k of the block, staged for the outputs.
+    tau: Vec<F>,
+    phi: Vec<V>,
+    /// The block's θ, θ̇ and θ̈ per link, transposed from the row-major inputs.
+    th: Vec<F>,
+    thd: Vec<F>,
+    thdd: Vec<F>,
+    /// Whether `fm` and `tm` may hold a previous block's muscle loads.
+    muscles_dirty: bool,
     /// 0 in a lane whose inputs are all finite, NaN otherwise: the sum of `x − x` over
     /// every input value read.
     bad: F,
@@ -240,22 +264,15 @@ impl BlockScratch {
 
     /// A scratch that fits no chain, allocating nothing (a placeholder).
     pub(crate) fn empty() -> Self {
-        BlockScratch {
-            u: Vec::new(),
-            j: Vec::new(),
-            ac: Vec::new(),
-            d: Vec::new(),
-            m_own: Vec::new(),
-            prefix: Vec::new(),
-            fm: Vec::new(),
-            tm: Vec::new(),
-            bad: F::zero(),
-        }
+        Self::sized(0)
     }
 
     /// Scratch sized for a chain.
     pub fn new(chain: &Chain) -> Self {
-        let b = chain.n_links() + 2;
+        Self::sized(chain.n_links() + 2)
+    }
+
+    fn sized(b: usize) -> Self {
         BlockScratch {
             u: vec![V::zero(); b],
             j: vec![V::zero(); b],
@@ -265,6 +282,12 @@ impl BlockScratch {
             prefix: vec![V::zero(); b],
             fm: vec![V::zero(); b],
             tm: vec![F::zero(); b],
+            tau: vec![F::zero(); b],
+            phi: vec![V::zero(); b],
+            th: vec![F::zero(); b],
+            thd: vec![F::zero(); b],
+            thdd: vec![F::zero(); b],
+            muscles_dirty: false,
             bad: F::zero(),
         }
     }
@@ -408,6 +431,23 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
         x
     }
 
+    /// Transpose the rows of `n` values of the block's samples into one lane vector per
+    /// value (partial blocks repeat their last sample), adding `x − x` to `bad` as
+    /// [`Self::gather`] does.
+    #[allow(clippy::eq_op)]
+    #[inline(always)]
+    fn transpose_in(bad: &mut F, dst: &mut [F], v: &[f64], s0: usize, valid: usize, n: usize) {
+        let row = |l: usize| &v[(s0 + l.min(valid - 1)) * n..][..n];
+        let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
+        let mut acc = F::zero();
+        for ((((d, &a), &b), &c), &e) in dst[..n].iter_mut().zip(r0).zip(r1).zip(r2).zip(r3) {
+            let x = F([a, b, c, e]);
+            acc += x - x;
+            *d = x;
+        }
+        *bad += acc;
+    }
+
     #[inline(always)]
     fn world(sc: &BlockScratch, b: usize, p: V) -> V {
         if b == 0 {
@@ -423,7 +463,12 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
         let ch = self.chain;
         let inp = &self.inputs;
         let n = ch.n_links();
-        let (l, m, com, ic) = (ch.lengths(), ch.masses(), ch.coms(), ch.inertias());
+        // Slices of known length, so that indexing by a link needs no check.
+        let (l, m, com, ic) = (&ch.lengths()[..=n], &ch.masses()[..=n], &ch.coms()[..=n], &ch.inertias()[..=n]);
+        let has_contacts =
+            inp.contact_forces.is_some() || inp.contact_moments.is_some() || inp.contact_points.is_some();
+        // Joint positions are needed only to place contact points and muscle attachments.
+        let need_j = has_contacts || inp.muscle_forces.is_some();
         let mut bad = F::zero();
         let mut g = V::splat(ch.gravity());
         if let Some(a) = inp.base_acceleration {
@@ -432,36 +477,50 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
                 y: Self::gather(&mut bad, a, s0, valid, 2, 1),
             });
         }
-        sc.d[0] = g.scale1(-m[0]);
-        sc.m_own[0] = F::zero();
-        // Sines and cosines first, in a pass of their own: each is a long chain of dependent
-        // operations, and independent links let the processor overlap them.
-        for i in 1..=n {
-            let (sn, cs) = sin_cos(Self::gather(&mut bad, inp.theta, s0, valid, n, i - 1));
-            sc.u[i] = V { x: cs, y: sn };
+        {
+            let BlockScratch { u, j: jv, ac, d, m_own, th, thd, thdd, .. } = &mut *sc;
+            Self::transpose_in(&mut bad, th, inp.theta, s0, valid, n);
+            Self::transpose_in(&mut bad, thd, inp.theta_dot, s0, valid, n);
+            Self::transpose_in(&mut bad, thdd, inp.theta_ddot, s0, valid, n);
+            d[0] = g.scale1(-m[0]);
+            m_own[0] = F::zero();
+            // Every per-link slice has exactly n entries, so that indexing by a link needs
+            // no check.
+            let (th, thd, thdd) = (&th[..n], &thd[..n], &thdd[..n]);
+            let (l, m, com, ic) = (&l[1..=n], &m[1..=n], &com[1..=n], &ic[1..=n]);
+            let (u, ac, d, m_own) = (&mut u[1..=n], &mut ac[1..=n], &mut d[1..=n], &mut m_own[1..=n]);
+            // Sines and cosines first, in a pass of their own: each is a long chain of
+            // dependent operations, and independent links let the processor overlap them.
+            for (u, &t) in u.iter_mut().zip(th) {
+                let (sn, cs) = sin_cos(t);
+                *u = V { x: cs, y: sn };
+            }
+            let mut j = V::zero();
+            let mut aj = V::zero();
+            for i in 0..n {
+                let w1 = thdd[i];
+                let w2 = thd[i] * thd[i];
+                let u = u[i];
+                let w = u.perp();
+                let r = u.scale1(com[i][0]).add(w.scale1(com[i][1]));
+                let a = aj.add(r.perp().scale(w1)).sub(r.scale(w2));
+                ac[i] = a;
+                let f = a.sub(g).scale1(m[i]);
+                d[i] = f;
+                m_own[i] = w1 * ic[i] + r.cross(f);
+                if need_j {
+                    jv[i + 1] = j;
+                    j = j.add(u.scale1(l[i]));
+                }
+                aj = aj.add(w.scale(w1 * l[i]).sub(u.scale(w2 * l[i])));
+            }
+            if need_j {
+                jv[n + 1] = j;
+            }
         }
-        let mut j = V::zero();
-        let mut aj = V::zero();
-        for i in 1..=n {
-            let w1 = Self::gather(&mut bad, inp.theta_ddot, s0, valid, n, i - 1);
-            let thd = Self::gather(&mut bad, inp.theta_dot, s0, valid, n, i - 1);
-            let w2 = thd * thd;
-            let u = sc.u[i];
-            let w = u.perp();
-            let r = u.scale1(com[i][0]).add(w.scale1(com[i][1]));
-            let ac = aj.add(r.perp().scale(w1)).sub(r.scale(w2));
-            sc.j[i] = j;
-            sc.ac[i] = ac;
-            let f = ac.sub(g).scale1(m[i]);
-            sc.d[i] = f;
-            sc.m_own[i] = w1 * ic[i] + r.cross(f);
-            j = j.add(u.scale1(l[i]));
-            aj = aj.add(w.scale(w1 * l[i]).sub(u.scale(w2 * l[i])));
-        }
-        sc.j[n + 1] = j;
 
         // Contact points are read whenever they are given, so that a non-finite one is seen.
-        if inp.contact_forces.is_some() || inp.contact_moments.is_some() || inp.contact_points.is_some() {
+        if has_contacts {
             let nc = ch.n_contacts();
             for c in 0..nc {
                 let b = ch.contact_bodies()[c];
@@ -496,9 +555,10 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
             }
         }
 
-        for k in 1..=n {
-            sc.fm[k] = V::zero();
-            sc.tm[k] = F::zero();
+        if sc.muscles_dirty || inp.muscle_forces.is_some() {
+            sc.fm.fill(V::zero());
+            sc.tm.fill(F::zero());
+            sc.muscles_dirty = false;
         }
         let mut err = Ok(());
         if let Some(t) = inp.muscle_forces {
@@ -508,6 +568,7 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
                 if tension.0.iter().all(|&x| x == 0.0) {
                     continue;
                 }
+                sc.muscles_dirty = true;
                 let pp = Self::world(sc, mu.proximal, V::splat(mu.proximal_point));
                 let pd = Self::world(sc, mu.distal, V::splat(mu.distal_point));
                 let dv = pp.sub(pd);
@@ -536,10 +597,15 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
         err
     }
 
+    /// The backward sums into the block's staging vectors, then every requested output
+    /// written from them.
     #[inline(always)]
     fn write(&self, sc: &mut BlockScratch, o0: usize, valid: usize, out: &mut OutputsMut<'_>) {
         let n = self.chain.n_links();
-        let l = self.chain.lengths();
+        let l = &self.chain.lengths()[..=n];
+        let BlockScratch { u, ac, d, m_own, prefix, fm, tm, tau: tau_st, phi: phi_st, .. } = &mut *sc;
+        let (u, d, m_own, prefix, tau_st, phi_st) =
+            (&u[..=n], &d[..=n], &m_own[..=n], &mut prefix[..=n], &mut tau_st[..=n], &mut phi_st[..=n]);
         // As in the scalar kernel: suffix sums for the distal form, prefix sums for the
         // proximal one.
         let total = match self.formulation {
@@ -547,86 +613,106 @@ impl<'c, 'i> BlockKernel<'c, 'i> {
                 let mut tau = F::zero();
                 let mut s_next = V::zero();
                 for k in (1..=n).rev() {
-                    tau += sc.m_own[k] + sc.u[k].cross(s_next) * l[k];
-                    let s_k = s_next.add(sc.d[k]);
-                    put(sc, out, n, o0, valid, k, tau, V { x: -s_k.x, y: -s_k.y });
+                    tau += m_own[k] + u[k].cross(s_next) * l[k];
+                    let s_k = s_next.add(d[k]);
+                    tau_st[k] = tau;
+                    phi_st[k] = V { x: -s_k.x, y: -s_k.y };
                     s_next = s_k;
                 }
-                s_next.add(sc.d[0])
+                s_next.add(d[0])
             }
             Formulation::Proximal => {
                 let mut p = V::zero();
                 for k in 0..=n {
-                    p = p.add(sc.d[k]);
-                    sc.prefix[k] = p;
+                    p = p.add(d[k]);
+                    prefix[k] = p;
                 }
-                let mut tau = sc.m_own[n];
-                put(sc, out, n, o0, valid, n, tau, sc.prefix[n - 1]);
+                let mut tau = m_own[n];
+                tau_st[n] = tau;
+                phi_st[n] = prefix[n - 1];
                 for k in (1..n).rev() {
-                    tau += sc.m_own[k] - sc.u[k].cross(sc.prefix[k]) * l[k];
-                    put(sc, out, n, o0, valid, k, tau, sc.prefix[k - 1]);
+                    tau += m_own[k] - u[k].cross(prefix[k]) * l[k];
+                    tau_st[k] = tau;
+                    phi_st[k] = prefix[k - 1];
                 }
                 p
             }
         };
+        let (fm, tm, tau_st, phi_st, ac) = (&fm[1..=n], &tm[1..=n], &tau_st[1..], &phi_st[1..], &ac[1..=n]);
+        if let Some(b) = out.joint_torque.as_deref_mut() {
+            scatter(b, o0, valid, n, |k| tau_st[k]);
+        }
+        if let Some(b) = out.muscle_torque.as_deref_mut() {
+            scatter(b, o0, valid, n, |k| tm[k]);
+        }
+        if let Some(b) = out.residual_torque.as_deref_mut() {
+            scatter(b, o0, valid, n, |k| tau_st[k] - tm[k]);
+        }
+        if let Some(b) = out.joint_force.as_deref_mut() {
+            scatter2(b, o0, valid, n, |k| phi_st[k].add(fm[k]));
+        }
+        if let Some(b) = out.spanning_muscle_force.as_deref_mut() {
+            scatter2(b, o0, valid, n, |k| fm[k]);
+        }
+        if let Some(b) = out.intersegmental_force.as_deref_mut() {
+            scatter2(b, o0, valid, n, |k| phi_st[k]);
+        }
+        if let Some(b) = out.com_acceleration.as_deref_mut() {
+            scatter2(b, o0, valid, n, |k| ac[k]);
+        }
         if let Some(b) = out.force_residual.as_deref_mut() {
             for lane in 0..valid {
                 b[2 * (o0 + lane)] = -total.x.0[lane];
                 b[2 * (o0 + lane) + 1] = -total.y.0[lane];
             }
         }
-        if let Some(b) = out.com_acceleration.as_deref_mut() {
-            for lane in 0..valid {
-                for i in 1..=n {
-                    let t = (o0 + lane) * n + i - 1;
-                    b[2 * t] = sc.ac[i].x.0[lane];
-                    b[2 * t + 1] = sc.ac[i].y.0[lane];
-                }
+    }
+}
+
+/// Write `value(k)` for `k < n` into the rows `o0..o0 + valid` of a row-major `· × n`
+/// output, lane by lane.
+#[inline(always)]
+fn scatter(b: &mut [f64], o0: usize, valid: usize, n: usize, value: impl Fn(usize) -> F) {
+    let rows = &mut b[o0 * n..][..valid * n];
+    if valid == LANES {
+        let (r0, rest) = rows.split_at_mut(n);
+        let (r1, rest) = rest.split_at_mut(n);
+        let (r2, r3) = rest.split_at_mut(n);
+        for k in 0..n {
+            let v = value(k).0;
+            (r0[k], r1[k], r2[k], r3[k]) = (v[0], v[1], v[2], v[3]);
+        }
+    } else {
+        for (lane, row) in rows.chunks_exact_mut(n).enumerate() {
+            for (k, x) in row.iter_mut().enumerate() {
+                *x = value(k).0[lane];
             }
         }
     }
 }
 
-/// Store joint k's outputs for the block's lanes (see [`crate::engine`]'s `put`).
-#[allow(clippy::too_many_arguments)] // the block's coordinates and the two values to store
+/// [`scatter`] for 2-vectors: a row-major `· × n × 2` output.
 #[inline(always)]
-fn put(sc: &BlockScratch, out: &mut OutputsMut<'_>, n: usize, o0: usize, valid: usize, k: usize, tau: F, phi0: V) {
-    let fm = sc.fm[k];
-    let tm = sc.tm[k];
-    let at = |lane: usize| (o0 + lane) * n + k - 1;
-    if let Some(b) = out.joint_torque.as_deref_mut() {
-        for lane in 0..valid {
-            b[at(lane)] = tau.0[lane];
+fn scatter2(b: &mut [f64], o0: usize, valid: usize, n: usize, value: impl Fn(usize) -> V) {
+    let rows = &mut b[2 * o0 * n..][..2 * valid * n];
+    if valid == LANES {
+        let (r0, rest) = rows.split_at_mut(2 * n);
+        let (r1, rest) = rest.split_at_mut(2 * n);
+        let (r2, r3) = rest.split_at_mut(2 * n);
+        for k in 0..n {
+            let v = value(k);
+            let (x, y) = (v.x.0, v.y.0);
+            (r0[2 * k], r0[2 * k + 1]) = (x[0], y[0]);
+            (r1[2 * k], r1[2 * k + 1]) = (x[1], y[1]);
+            (r2[2 * k], r2[2 * k + 1]) = (x[2], y[2]);
+            (r3[2 * k], r3[2 * k + 1]) = (x[3], y[3]);
         }
-    }
-    if let Some(b) = out.muscle_torque.as_deref_mut() {
-        for lane in 0..valid {
-            b[at(lane)] = tm.0[lane];
-        }
-    }
-    if let Some(b) = out.residual_torque.as_deref_mut() {
-        let r = tau - tm;
-        for lane in 0..valid {
-            b[at(lane)] = r.0[lane];
-        }
-    }
-    if let Some(b) = out.joint_force.as_deref_mut() {
-        let f = phi0.add(fm);
-        for lane in 0..valid {
-            b[2 * at(lane)] = f.x.0[lane];
-            b[2 * at(lane) + 1] = f.y.0[lane];
-        }
-    }
-    if let Some(b) = out.spanning_muscle_force.as_deref_mut() {
-        for lane in 0..valid {
-            b[2 * at(lane)] = fm.x.0[lane];
-            b[2 * at(lane) + 1] = fm.y.0[lane];
-        }
-    }
-    if let Some(b) = out.intersegmental_force.as_deref_mut() {
-        for lane in 0..valid {
-            b[2 * at(lane)] = phi0.x.0[lane];
-            b[2 * at(lane) + 1] = phi0.y.0[lane];
+    } else {
+        for (lane, row) in rows.chunks_exact_mut(2 * n).enumerate() {
+            for (k, x) in row.chunks_exact_mut(2).enumerate() {
+                let v = value(k);
+                (x[0], x[1]) = (v.x.0[lane], v.y.0[lane]);
+            }
         }
     }
 }
