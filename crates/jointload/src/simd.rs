@@ -90,7 +90,7 @@ impl F {
     }
 }
 
-/// Sine and cosine of each of `L` values, and whether any has |x| ≥ [`LARGE`] (whose
+/// Sine and cosine of each lane, and whether any lane has |x| ≥ [`LARGE`] (whose
 /// results must then be replaced).
 ///
 /// Range reduction by multiples of π/2 in three parts (each exact in its product for
@@ -101,7 +101,7 @@ impl F {
 // The constants are written with every digit of their published form.
 #[allow(clippy::excessive_precision)]
 #[inline(always)]
-fn sin_cos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L], bool) {
+fn sin_cos_lanes(x: &[f64; LANES]) -> ([f64; LANES], [f64; LANES], bool) {
     // π/2 = PIO2_1 + PIO2_2 + PIO2_3 + …, each with 33 significant bits (fdlibm's split).
     const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
     const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
@@ -121,24 +121,56 @@ fn sin_cos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L], bool) {
     const C5: f64 = 2.087_572_321_298_174_827_90e-9;
     const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
-    let mut s = [0.0; L];
-    let mut c = [0.0; L];
+    // The constants, one full vector each, read through a reference the compiler cannot see
+    // through: it then uses each straight from memory as an operand, instead of
+    // re-broadcasting it from a scalar into a register before every use (there are not
+    // enough vector registers to keep them all), which costs an instruction per use.
+    #[repr(C, align(32))]
+    struct Table([[f64; LANES]; 18]);
+    static TABLE: Table = Table([
+        [TWO_OVER_PI; LANES],
+        [ROUND; LANES],
+        [PIO2_1; LANES],
+        [PIO2_2; LANES],
+        [PIO2_3; LANES],
+        [S1; LANES],
+        [S2; LANES],
+        [S3; LANES],
+        [S4; LANES],
+        [S5; LANES],
+        [S6; LANES],
+        [C1; LANES],
+        [C2; LANES],
+        [C3; LANES],
+        [C4; LANES],
+        [C5; LANES],
+        [C6; LANES],
+        [0.5; LANES],
+    ]);
+    let t = &std::hint::black_box(&TABLE).0;
+    let mut s = [0.0; LANES];
+    let mut c = [0.0; LANES];
     let mut large = false;
-    for i in 0..L {
+    for i in 0..LANES {
+        let k = |j: usize| t[j][i];
+        let (two_over_pi, round, pio2_1, pio2_2, pio2_3) = (k(0), k(1), k(2), k(3), k(4));
+        let (s1, s2, s3, s4, s5, s6) = (k(5), k(6), k(7), k(8), k(9), k(10));
+        let (c1, c2, c3, c4, c5, c6) = (k(11), k(12), k(13), k(14), k(15), k(16));
+        let half = k(17);
         let xi = x[i];
-        let shifted = xi * TWO_OVER_PI + ROUND;
+        let shifted = xi * two_over_pi + round;
         let q = shifted.to_bits();
-        let fnum = shifted - ROUND;
-        let y = ((xi - fnum * PIO2_1) - fnum * PIO2_2) - fnum * PIO2_3;
+        let fnum = shifted - round;
+        let y = ((xi - fnum * pio2_1) - fnum * pio2_2) - fnum * pio2_3;
         // The polynomials in z = y² by Estrin's scheme (pairs of terms, then powers z², z⁴),
         // whose chain of dependent operations is half as long as Horner's.
         let z = y * y;
         let z2 = z * z;
         let z4 = z2 * z2;
-        let ps = ((S1 + S2 * z) + z2 * (S3 + S4 * z)) + z4 * (S5 + S6 * z);
+        let ps = ((s1 + s2 * z) + z2 * (s3 + s4 * z)) + z4 * (s5 + s6 * z);
         let sy = y + (z * y) * ps;
-        let pc = ((C1 + C2 * z) + z2 * (C3 + C4 * z)) + z4 * (C5 + C6 * z);
-        let hz = 0.5 * z;
+        let pc = ((c1 + c2 * z) + z2 * (c3 + c4 * z)) + z4 * (c5 + c6 * z);
+        let hz = half * z;
         let w = 1.0 - hz;
         let cy = w + (((1.0 - w) - hz) + z2 * pc);
         // Quadrant q mod 4: (sin, cos) = (s, c), (c, −s), (−s, −c), (−c, s).
