@@ -90,14 +90,8 @@ impl F {
     }
 }
 
-/// Sine and cosine of each lane, and whether any lane has |x| ≥ [`LARGE`] (whose
-/// results must then be replaced).
-///
-/// Range reduction by multiples of π/2 in three parts (each exact in its product for
-/// |x| < 2²⁰·π/2), then the classic minimax polynomials on [−π/4, π/4] (the coefficients of
-/// the fdlibm kernels `__kernel_sin` and `__kernel_cos`, Sun Microsystems 1993), then the
-/// quadrant's swap and signs, all branch-free. NaN and ±∞ give NaN. Lanes with |x| ≥ 8·10⁵
-/// are recomputed with the C library.
+/// The evaluation behind [`sin_cos`]: the sine and cosine of each lane, and whether any lane
+/// has |x| ≥ [`LARGE`] (whose results must then be replaced).
 // The constants are written with every digit of their published form.
 #[allow(clippy::excessive_precision)]
 #[inline(always)]
@@ -188,7 +182,13 @@ fn sin_cos_lanes(x: &[f64; LANES]) -> ([f64; LANES], [f64; LANES], bool) {
 /// |x| from which a lane's sine and cosine come from the C library.
 const LARGE: f64 = 8.0e5;
 
-/// Sine and cosine of every lane (see [`sin_cos_lanes`] for the method).
+/// Sine and cosine of every lane.
+///
+/// Range reduction by multiples of π/2 in three parts (each exact in its product for
+/// |x| < 2²⁰·π/2), then the classic minimax polynomials on [−π/4, π/4] (the coefficients of
+/// the fdlibm kernels `__kernel_sin` and `__kernel_cos`, Sun Microsystems 1993) evaluated by
+/// Estrin's scheme, then the quadrant's swap and signs, all branch-free. NaN and ±∞ give NaN.
+/// Lanes with |x| ≥ 8·10⁵ are recomputed with the C library.
 #[inline(always)]
 pub fn sin_cos(x: F) -> (F, F) {
     let (s, c, large) = sin_cos_lanes(&x.0);
