@@ -8,6 +8,18 @@ import numpy as np
 
 import jointload as jl
 
+# The outputs of SPEC §3, in its order, spelled out here rather than read from the package.
+OUTPUTS = (
+    "joint_torque",
+    "joint_force",
+    "spanning_muscle_force",
+    "intersegmental_force",
+    "muscle_torque",
+    "residual_torque",
+    "force_residual",
+    "com_acceleration",
+)
+
 
 @dataclass
 class Spec:

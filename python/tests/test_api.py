@@ -20,18 +20,7 @@ import numpy as np
 import pytest
 
 import jointload as jl
-from _chains import build, random_samples, random_spec
-
-OUTPUTS = (
-    "joint_torque",
-    "joint_force",
-    "spanning_muscle_force",
-    "intersegmental_force",
-    "muscle_torque",
-    "residual_torque",
-    "force_residual",
-    "com_acceleration",
-)
+from _chains import OUTPUTS, build, random_samples, random_spec
 
 
 def leg() -> jl.Chain:

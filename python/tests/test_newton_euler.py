@@ -11,19 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from _chains import build, random_samples, random_spec
+from _chains import OUTPUTS, build, random_samples, random_spec
 from _reference import Sample, batch_loads
-
-OUTPUTS = (
-    "joint_torque",
-    "joint_force",
-    "spanning_muscle_force",
-    "intersegmental_force",
-    "muscle_torque",
-    "residual_torque",
-    "force_residual",
-    "com_acceleration",
-)
 
 
 def assert_close(actual: np.ndarray, expected: np.ndarray, what: str, rtol: float = 1e-10) -> None:
