@@ -35,6 +35,32 @@ One process, the same chains and the same seeded states for every tool (SPEC §6
    * ``floor+alloc`` (informative): ``inp.copy()``, the same copy into a freshly allocated
      array, i.e. including the page faults every API that returns new arrays pays.
 
+4. Mass matrix and forward dynamics (SPEC §6-7; ``--dynamics-only`` runs this section alone,
+   ``--no-dynamics`` leaves it out; n from ``--dyn-n``, default 3, 6, 12, 24, 48).  The same
+   chains; theta and theta_dot as above, and joint torques tau = jointload's inverse dynamics
+   of the seeded accelerations, so the accelerations to recover are known.  Agreement first,
+   on ``--check`` samples: jointload's ``forward_dynamics`` against Pinocchio's ``aba``
+   (relative accelerations; absolute theta_ddot = their cumulative sums) to ``--rtol``, and
+   against the seeded accelerations (the round trip through inverse dynamics);
+   ``mass_matrix(coordinates="relative")`` against ``crba`` and against T^T M T of the
+   absolute matrix; ``abaInParallel`` (in-place output) against ``aba``; threads=2 against
+   threads=1, bit for bit.  Timed, ns per sample, one thread, rounds interleaved as above:
+
+   * ``jl fd 1t``: ``chain.forward_dynamics(theta, theta_dot, joint_torque=tau, threads=1)``
+     from C-ordered (N, n) inputs, reading ``.theta_ddot`` (a fresh (N, n) result);
+   * ``jl M 1t``: ``chain.mass_matrix(theta, threads=1)`` (absolute angles, a fresh (N, n, n)
+     result; fewer samples where N n^2 doubles would exceed ``--max-gb``);
+   * ``pin aba batched 1t``: ``pin.abaInParallel(1, pool, q, v, tau, a)`` on (n × N)
+     column-major matrices (transposes of C-ordered (N, n) arrays), writing into a
+     preallocated, already-touched ``a``;
+   * ``pin aba loop`` / ``pin crba loop`` (informative): ``pin.aba`` / ``pin.crba`` per
+     sample in a Python loop (a subsample).
+
+   The report (stdout and ``benches/out/dynamics.md``; ``--plot``: ``dynamics.png``) gives the
+   ratios Pinocchio / jointload for forward dynamics, the mass matrix and the two together,
+   assesses "mass matrix + forward dynamics ≥ 10× faster per sample than abaInParallel with
+   one thread for n = 3..12", and fits the log-log slope of jointload's time against n.
+
 Angles: jointload takes ABSOLUTE link angles theta_i (from the world X axis); Pinocchio and
 MuJoCo take relative joint angles q_k = theta_k - theta_(k-1) (theta_0 = 0), and likewise for
 the velocities and accelerations.
@@ -56,6 +82,7 @@ Run from the repository root, e.g.::
 
     python benches/compare.py --quick          # N = 10^4, n in {3, 12}: a smoke run
     python benches/compare.py --plot           # the full run (several minutes)
+    python benches/compare.py --dynamics-only  # mass matrix and forward dynamics only
 
 Dependencies: ``benches/compare-requirements.txt`` (pin, mujoco, numpy, matplotlib) and
 jointload itself (``pip install .`` from the repository root builds the release wheel).
@@ -85,6 +112,9 @@ TOTALS: dict = {}  # keyword arguments of a totals-only jointload call (set in m
 OUT_OK = False  # whether this jointload has out= (set in main)
 DEFAULT_NS = (2, 3, 6, 12, 24, 48, 96)
 QUICK_NS = (3, 12)
+DYN_NS = (3, 6, 12, 24, 48)  # mass matrix and forward dynamics
+QUICK_DYN_NS = (3, 12)
+DYN_TARGET_NS = range(3, 13)  # SPEC §6: >= 10x abaInParallel for n = 3..12
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
@@ -535,13 +565,23 @@ def parse_args() -> argparse.Namespace:
     ap.add_argument("--no-rust", action="store_true", help="do not build and time the Rust kernel (examples/profile_totals)")
     ap.add_argument("--plot", action="store_true", help="write benches/out/scaling.png (needs matplotlib)")
     ap.add_argument("--out", type=Path, default=HERE / "out", help="output directory (default benches/out)")
+    ap.add_argument("--dynamics-only", action="store_true",
+                    help="run only the mass-matrix and forward-dynamics section")
+    ap.add_argument("--no-dynamics", action="store_true", help="leave out the mass-matrix and forward-dynamics section")
+    ap.add_argument("--dyn-n", type=int, nargs="+", default=None,
+                    help=f"numbers of links of the dynamics section (default {' '.join(map(str, DYN_NS))}; "
+                         f"--quick {' '.join(map(str, QUICK_DYN_NS))})")
     args = ap.parse_args()
     if args.samples is None:
         args.samples = 10_000 if args.quick else 1_000_000
     if args.n is None:
         args.n = list(QUICK_NS if args.quick else DEFAULT_NS)
-    if min(args.n) < 1 or args.samples < 1:
-        ap.error("--n and --samples must be positive")
+    if args.dyn_n is None:
+        args.dyn_n = list(QUICK_DYN_NS if args.quick else DYN_NS)
+    if min(args.n) < 1 or min(args.dyn_n) < 1 or args.samples < 1:
+        ap.error("--n, --dyn-n and --samples must be positive")
+    if args.dynamics_only and args.no_dynamics:
+        ap.error("--dynamics-only and --no-dynamics exclude each other")
     return args
 
 
@@ -621,6 +661,13 @@ def main() -> None:
     for m in notes:
         print("NOTE:", m)
     sys.stdout.flush()
+
+    have_dynamics = hasattr(jl.Chain, "forward_dynamics") and hasattr(jl.Chain, "mass_matrix")
+    if args.dynamics_only:
+        if not have_dynamics:
+            die("this jointload has no Chain.forward_dynamics / Chain.mass_matrix: nothing to time")
+        dynamics_section(args, jl, pin, aff, machine, notes, cmdline)
+        return
 
     # jointload's 2-thread pool is created on first use and its workers inherit the caller's
     # affinity then: create it now, unpinned.
@@ -1011,6 +1058,13 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "compare.md").write_text(report)
     print(f"wrote {args.out / 'compare.md'}")
+
+    if not args.no_dynamics:
+        if have_dynamics:
+            dynamics_section(args, jl, pin, aff, machine, notes, cmdline)
+        else:
+            print("NOTE: this jointload has no Chain.forward_dynamics / Chain.mass_matrix: "
+                  "the mass-matrix and forward-dynamics section is left out")
 
     if args.plot:
         try:

@@ -8,7 +8,7 @@
 
 use criterion::{criterion_group, BenchmarkId, Criterion, Throughput};
 use jointload::{
-    contributions_into, inverse_dynamics_into, ContributionsMut, Formulation, Options, OutputsMut, Parallelism,
+    contributions_into, inverse_dynamics_into, Buffers, Formulation, Options, Output, OutputsMut, Parallelism,
 };
 use jointload_suite::seeded_case;
 
@@ -54,11 +54,9 @@ fn totals(c: &mut Criterion) {
                             jointload::Inputs::new(&case.theta, &case.theta_dot, &case.theta_ddot)
                         };
                         b.iter(|| {
-                            let out = OutputsMut {
-                                joint_torque: Some(&mut tau),
-                                joint_force: Some(&mut phi),
-                                ..Default::default()
-                            };
+                            let out = OutputsMut::new()
+                                .with(Output::JointTorque, &mut tau)
+                                .with(Output::JointForce, &mut phi);
                             inverse_dynamics_into(&case.chain, &inputs, &options(threads), out).unwrap();
                         })
                     });
@@ -88,11 +86,10 @@ fn contributions(c: &mut Criterion) {
             g.throughput(Throughput::Bytes((8 * (tq.len() + fc.len() + mt.len())) as u64));
             g.bench_function(BenchmarkId::from_parameter(format!("n={n}/N={big_n}/threads=1")), |b| {
                 b.iter(|| {
-                    let out = ContributionsMut {
-                        joint_torque: Some(&mut tq),
-                        joint_force: Some(&mut fc),
-                        muscle_torque: Some(&mut mt),
-                    };
+                    let out = Buffers::new()
+                        .with(Output::JointTorqueContributions, &mut tq)
+                        .with(Output::JointForceContributions, &mut fc)
+                        .with(Output::MuscleTorqueContributions, &mut mt);
                     contributions_into(&case.chain, &case.inputs(), &options(1), None, out).unwrap();
                 })
             });

@@ -7,7 +7,7 @@
 //! per entry (one joint and source of one sample: a torque and a 2-vector) and per byte
 //! written, and the best time of filling the same buffers with a constant (the floor).
 
-use jointload::{contributions_into, sources, ContributionsMut, Formulation, Options, Parallelism};
+use jointload::{contributions_into, sources, Buffers, Formulation, Options, Output, Parallelism};
 use jointload_suite::seeded_case;
 
 fn main() {
@@ -29,8 +29,10 @@ fn main() {
     let (mut best, mut floor) = (f64::INFINITY, f64::INFINITY);
     for r in 0..reps.max(1) {
         let t = std::time::Instant::now();
-        let out =
-            ContributionsMut { joint_torque: Some(&mut tq), joint_force: Some(&mut fc), muscle_torque: Some(&mut mt) };
+        let out = Buffers::new()
+            .with(Output::JointTorqueContributions, &mut tq)
+            .with(Output::JointForceContributions, &mut fc)
+            .with(Output::MuscleTorqueContributions, &mut mt);
         contributions_into(&case.chain, &case.inputs(), &o, None, out).unwrap();
         best = best.min(t.elapsed().as_secs_f64());
         let t = std::time::Instant::now();

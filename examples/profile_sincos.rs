@@ -1,5 +1,5 @@
 //! Times the vectorised sine/cosine alone: `cargo run --release --example profile_sincos`.
-use jointload::simd::{sin_cos, F, LANES};
+use jointload::lanes::{sin_cos, Lane, F, LANES};
 
 /// The loop, compiled with AVX2 (the example must run on a CPU that has it).
 #[cfg(target_arch = "x86_64")]

@@ -5,7 +5,7 @@
 //! allocated and touched once, as in the criterion bench `totals`. Prints the best and the
 //! mean time per sample over the repeats.
 
-use jointload::{inverse_dynamics_into, Formulation, Inputs, Options, OutputsMut, Parallelism};
+use jointload::{inverse_dynamics_into, Formulation, Inputs, Options, Output, OutputsMut, Parallelism};
 use jointload_suite::seeded_case;
 
 fn main() {
@@ -23,7 +23,7 @@ fn main() {
     let (mut best, mut total) = (f64::INFINITY, 0.0);
     for _ in 0..reps.max(1) {
         let t = std::time::Instant::now();
-        let out = OutputsMut { joint_torque: Some(&mut tau), joint_force: Some(&mut phi), ..Default::default() };
+        let out = OutputsMut::new().with(Output::JointTorque, &mut tau).with(Output::JointForce, &mut phi);
         inverse_dynamics_into(&case.chain, &inputs, &o, out).unwrap();
         let ns = t.elapsed().as_nanos() as f64 / big_n as f64;
         best = best.min(ns);

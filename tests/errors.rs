@@ -139,7 +139,7 @@ fn every_bad_shape_is_a_shape_error_naming_the_argument() {
     shape_error(inverse_dynamics(&chain, &base.base_acceleration(&two), &o), "base_acceleration");
 
     let mut small = vec![0.0; 5];
-    let out = OutputsMut { joint_torque: Some(&mut small), ..Default::default() };
+    let out = OutputsMut::new().with(jointload::Output::JointTorque, &mut small);
     let e = shape_error(inverse_dynamics_into(&chain, &base, &o, out), "joint_torque");
     assert_eq!(e.to_string(), "joint_torque: expected 6 values (samples x links), found 5 values");
 }
@@ -190,15 +190,14 @@ fn an_empty_batch_is_fine() {
 /// The public kernels check what they are given instead of indexing out of bounds.
 #[test]
 fn kernels_called_directly_check_their_range_buffers_and_scratch() {
-    use jointload::engine::{Kernel, Scratch};
-    use jointload::simd::{BlockKernel, BlockScratch};
+    use jointload::inverse_dynamics::{BlockScratch, Kernel, Scratch};
     use jointload::{Formulation, Outputs};
     let chain = Chain::new(two_links()).unwrap();
     let one =
         Chain::new(ChainSpec { links: vec![Link::new("a", 1.0, 1.0, [0.5, 0.0], 0.1)], ..Default::default() }).unwrap();
     let (th, z) = (vec![0.1; 6], vec![0.0; 6]);
     let inputs = Inputs::new(&th, &z, &z);
-    let k = BlockKernel::new(&chain, &inputs, Formulation::Distal).unwrap();
+    let k = Kernel::new(&chain, &inputs, Formulation::Distal).unwrap();
     let mut out = Outputs::zeros(3, 2);
     let e = k.run(&mut BlockScratch::new(&chain), 2, 4, out.as_mut()).unwrap_err();
     assert_eq!(e.to_string(), "start..end: expected a range of samples within 0..3, found 2..4");
@@ -208,7 +207,7 @@ fn kernels_called_directly_check_their_range_buffers_and_scratch() {
     assert!(e.to_string().starts_with("joint_torque: expected 4 values"), "{e}");
     assert!(k.run(&mut BlockScratch::new(&chain), 0, 3, out.as_mut()).is_ok());
     let s = Kernel::new(&chain, &inputs, Formulation::Distal).unwrap();
-    assert!(s.run(&mut Scratch::new(&one), 0, 3, out.as_mut()).is_err());
+    assert!(s.run_scalar(&mut Scratch::new(&one), 0, 3, out.as_mut()).is_err());
     assert!(Kernel::new(&chain, &Inputs::new(&th[..5], &z, &z), Formulation::Distal).is_err());
     // Out-of-range look-ups answer None.
     assert_eq!(chain.spanned_joints(1), None);

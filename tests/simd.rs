@@ -1,7 +1,8 @@
 //! The vectorised kernel against the scalar reference kernel, and its sine and cosine
 //! against the C library's.
 
-use jointload::simd::{sin_cos, BlockKernel, BlockScratch, Isa, F, LANES};
+use jointload::inverse_dynamics::{BlockScratch, Kernel as BlockKernel};
+use jointload::lanes::{sin_cos, Isa, F, LANES};
 use jointload::{inverse_dynamics_scalar_into, Formulation, Options, Outputs, Parallelism};
 use jointload_suite::arb_case;
 use proptest::prelude::*;

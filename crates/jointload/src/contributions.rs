@@ -54,12 +54,28 @@
 //! differs from the engine's). A sample with a NaN or an infinity among its inputs has NaN in
 //! every entry.
 
-use rayon::prelude::*;
+use nalgebra::Vector2;
 
-use crate::batch::{Formulation, Inputs, Options, Parallelism, PointFrame};
-use crate::engine::{cross, perp, COINCIDENT_TOLERANCE, V2};
 use crate::error::{Error, Result};
+use crate::inputs::{Formulation, Inputs, Options, PointFrame};
+use crate::lanes::{Lane, F, LANES};
 use crate::model::Chain;
+use crate::outputs::{Buffers, Dims, Output, CONTRIBUTIONS};
+use crate::stages::muscles::{coincident, COINCIDENT_TOLERANCE};
+
+type V2 = Vector2<f64>;
+
+/// `(a × b) · k̂`.
+#[inline(always)]
+fn cross(a: V2, b: V2) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// `k̂ × a`.
+#[inline(always)]
+fn perp(a: V2) -> V2 {
+    V2::new(-a.y, a.x)
+}
 
 /// One source of joint load.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -130,17 +146,6 @@ pub struct Contributions {
     pub muscle_torque: Vec<f64>,
 }
 
-/// Caller-provided buffers for [`contributions_into`]; each is optional.
-#[derive(Debug, Default)]
-pub struct ContributionsMut<'a> {
-    /// `N × J × S`.
-    pub joint_torque: Option<&'a mut [f64]>,
-    /// `N × J × S × 2`.
-    pub joint_force: Option<&'a mut [f64]>,
-    /// `N × J × M`.
-    pub muscle_torque: Option<&'a mut [f64]>,
-}
-
 /// Check a joint selection (1-based joint numbers) and return it, all joints by default.
 pub fn select_joints(chain: &Chain, joints: Option<&[usize]>) -> Result<Vec<usize>> {
     let n = chain.n_links();
@@ -195,108 +200,74 @@ pub fn contributions(
     let mut tq = vec![0.0; big_n * nj * ns];
     let mut fc = vec![0.0; big_n * nj * ns * 2];
     let mut mt = vec![0.0; big_n * nj * nm];
-    contributions_into(
-        chain,
-        inputs,
-        options,
-        Some(&joints),
-        ContributionsMut { joint_torque: Some(&mut tq), joint_force: Some(&mut fc), muscle_torque: Some(&mut mt) },
-    )?;
+    let out = Buffers::new()
+        .with(Output::JointTorqueContributions, &mut tq)
+        .with(Output::JointForceContributions, &mut fc)
+        .with(Output::MuscleTorqueContributions, &mut mt);
+    contributions_into(chain, inputs, options, Some(&joints), out)?;
     Ok(Contributions { n_samples: big_n, joints, sources: srcs, joint_torque: tq, joint_force: fc, muscle_torque: mt })
 }
 
 /// Samples per work item on several threads.
 const CHUNK: usize = 256;
 
-/// First sample of a chunk and its slices of the three outputs.
-type Chunk<'a> = (usize, Option<&'a mut [f64]>, Option<&'a mut [f64]>, Option<&'a mut [f64]>);
+/// The dimensions of the contribution outputs for `joints` selected joints.
+pub fn dims(chain: &Chain, joints: usize) -> Dims {
+    Dims { selected_joints: joints, sources: sources(chain).len(), ..Dims::of(chain) }
+}
 
-/// [`contributions`] into caller-provided buffers.
+/// [`contributions`] into caller-provided buffers (any of the [`CONTRIBUTIONS`] outputs).
 pub fn contributions_into(
     chain: &Chain,
     inputs: &Inputs<'_>,
     options: &Options,
     joints: Option<&[usize]>,
-    out: ContributionsMut<'_>,
+    out: Buffers<'_>,
 ) -> Result<()> {
     let big_n = inputs.validate(chain)?;
     let joints = select_joints(chain, joints)?;
-    let (nj, ns, nm) = (joints.len(), sources(chain).len(), chain.n_muscles());
-    let per = [nj * ns, 2 * nj * ns, nj * nm];
-    let names = ["joint_torque_contributions", "joint_force_contributions", "muscle_torque_contributions"];
-    let what = ["samples x joints x sources", "samples x joints x sources x 2", "samples x joints x muscles"];
-    let bufs = [&out.joint_torque, &out.joint_force, &out.muscle_torque];
-    for i in 0..3 {
-        if let Some(b) = bufs[i] {
-            if b.len() != big_n * per[i] {
-                return Err(Error::Shape {
-                    argument: names[i].into(),
-                    expected: format!("{} values ({})", big_n * per[i], what[i]),
-                    found: format!("{} values", b.len()),
-                });
-            }
-        }
-    }
-    let threads = crate::batch::thread_count(options.parallelism)?;
-    let k = Kernel { chain, inputs: *inputs, formulation: options.formulation, joints: &joints, ns, nm };
-    fn split(b: Option<&mut [f64]>, per: usize, chunks: usize) -> Vec<Option<&mut [f64]>> {
-        match b {
-            Some(b) if per > 0 => b.chunks_mut(CHUNK * per).map(Some).collect(),
-            _ => (0..chunks).map(|_| None).collect(),
-        }
-    }
-    let nchunks = big_n.div_ceil(CHUNK);
-    let chunks: Vec<_> = split(out.joint_torque, per[0], nchunks)
-        .into_iter()
-        .zip(split(out.joint_force, per[1], nchunks))
-        .zip(split(out.muscle_torque, per[2], nchunks))
-        .enumerate()
-        .map(|(c, ((a, b), m))| (c * CHUNK, a, b, m))
-        .collect();
+    let dims = dims(chain, joints.len());
+    out.check(big_n, &dims, &CONTRIBUTIONS, "the contributions")?;
+    let k = Kernel {
+        chain,
+        inputs: *inputs,
+        formulation: options.formulation,
+        joints: &joints,
+        ns: dims.sources,
+        nm: dims.muscles,
+    };
+    let per = CONTRIBUTIONS.map(|o| o.per_sample(&dims));
     let sample = match k.formulation {
         Formulation::Distal => Kernel::sample::<true>,
         Formulation::Proximal => Kernel::sample::<false>,
     };
-    let run = |(start, mut a, mut b, mut m): Chunk<'_>, sc: &mut Scratch| {
-        let end = (start + CHUNK).min(big_n);
-        let mut first = Ok(());
-        for s in start..end {
-            let o = s - start;
-            let r = sample(
-                &k,
-                sc,
-                s,
-                a.as_deref_mut().map(|x| &mut x[o * per[0]..(o + 1) * per[0]]),
-                b.as_deref_mut().map(|x| &mut x[o * per[1]..(o + 1) * per[1]]),
-                m.as_deref_mut().map(|x| &mut x[o * per[2]..(o + 1) * per[2]]),
-            );
-            if first.is_ok() {
-                first = r;
+    crate::par::run(
+        big_n,
+        CHUNK,
+        options.parallelism,
+        &dims,
+        out,
+        || Scratch::new(chain),
+        |sc, start, end, mut o| {
+            let [mut a, mut b, mut m] = CONTRIBUTIONS.map(|c| o.take(c));
+            let mut first = Ok(());
+            for s in start..end {
+                let i = s - start;
+                let r = sample(
+                    &k,
+                    sc,
+                    s,
+                    a.as_deref_mut().map(|x| &mut x[i * per[0]..(i + 1) * per[0]]),
+                    b.as_deref_mut().map(|x| &mut x[i * per[1]..(i + 1) * per[1]]),
+                    m.as_deref_mut().map(|x| &mut x[i * per[2]..(i + 1) * per[2]]),
+                );
+                if first.is_ok() {
+                    first = r;
+                }
             }
-        }
-        first
-    };
-    if threads <= 1 || big_n <= CHUNK {
-        let mut sc = Scratch::new(chain);
-        let mut first = Ok(());
-        for c in chunks {
-            let r = run(c, &mut sc);
-            if first.is_ok() {
-                first = r;
-            }
-        }
-        return first;
-    }
-    let work = || {
-        chunks
-            .into_par_iter()
-            .map_init(|| Scratch::new(chain), |sc, c| run(c, sc))
-            .reduce(|| Ok(()), crate::batch::first_error)
-    };
-    match options.parallelism {
-        Parallelism::Threads(t) => crate::batch::pool(t)?.install(work),
-        _ => work(),
-    }
+            first
+        },
+    )
 }
 
 struct Scratch {
@@ -402,15 +373,15 @@ impl Kernel<'_> {
         let g = V2::new(ch.gravity()[0], ch.gravity()[1]);
         let th = &inp.theta[s * n..(s + 1) * n];
         let thd = &inp.theta_dot[s * n..(s + 1) * n];
-        let thdd = &inp.theta_ddot[s * n..(s + 1) * n];
+        let thdd = &inp.theta_ddot.unwrap_or_default()[s * n..(s + 1) * n];
         // The vectorised kernel's sine and cosine, so that positions (and the contributions
         // built on them) match the totals to the bit; four links at a time, one per lane.
-        for (i0, group) in th.chunks(crate::simd::LANES).enumerate() {
-            let mut lanes = crate::simd::F::zero();
+        for (i0, group) in th.chunks(LANES).enumerate() {
+            let mut lanes = F::zero();
             lanes.0[..group.len()].copy_from_slice(group);
-            let (sn, cs) = crate::simd::sin_cos(lanes);
+            let (sn, cs) = lanes.sin_cos();
             for lane in 0..group.len() {
-                sc.u[1 + i0 * crate::simd::LANES + lane] = V2::new(cs.0[lane], sn.0[lane]);
+                sc.u[1 + i0 * LANES + lane] = V2::new(cs.0[lane], sn.0[lane]);
             }
         }
         let mut j = V2::zeros();
@@ -462,7 +433,7 @@ impl Kernel<'_> {
             let d = world(sc, m.proximal, m.proximal_point) - pd;
             let len = d.norm();
             if len <= COINCIDENT_TOLERANCE && err.is_ok() {
-                err = Err(Error::coincident_attachments(ch, s, mi, len));
+                err = Err(coincident(ch, s, mi, len));
             }
             sc.mf[mi] = (d * (t / len), pd);
         }

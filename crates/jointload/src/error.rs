@@ -111,15 +111,52 @@ pub enum Error {
         second: usize,
     },
 
-    /// An array has the wrong number of values.
-    #[error("{argument}: expected {expected}, found {found}")]
+    /// An array has the wrong size or shape.
+    #[error("{argument}: expected {expected}{}, found {found}", layout_suffix(layout))]
     Shape {
         /// The array, e.g. `theta_dot`.
         argument: String,
-        /// What it should hold, e.g. `300 values (100 samples x 3 links)`.
-        expected: String,
+        /// What it should hold.
+        expected: Extent,
         /// What it holds.
+        found: Extent,
+        /// How the expected values are laid out, e.g. `3 samples x 2 links` (may be empty).
+        layout: String,
+    },
+
+    /// An input the algorithm needs was not given.
+    #[error("{argument}: {algorithm} needs it, found none")]
+    MissingInput {
+        /// e.g. `theta_ddot`.
+        argument: &'static str,
+        /// e.g. `inverse dynamics`.
+        algorithm: &'static str,
+    },
+
+    /// An input was given that the algorithm does not use (and would silently ignore).
+    #[error("{argument}: expected none for {algorithm}, which does not use it, found {found}")]
+    UnusedInput {
+        /// e.g. `theta_ddot`.
+        argument: &'static str,
+        /// e.g. `forward dynamics`.
+        algorithm: &'static str,
+        /// What was given, e.g. `30 values`.
         found: String,
+    },
+
+    /// The mass matrix is singular: a link can turn without moving any mass (no rotational
+    /// inertia about its joint), so no acceleration follows from the loads.
+    #[error("links[{index}] ({link:?}): the mass matrix is singular{}: {reason}", at_sample(sample))]
+    SingularMassMatrix {
+        /// Position of the link in the model (link `index + 1`, joint `index + 1`).
+        index: usize,
+        /// Its name.
+        link: String,
+        /// The first sample in which it is singular, when it depends on the posture; `None`
+        /// when the model is singular in every posture.
+        sample: Option<usize>,
+        /// Why.
+        reason: String,
     },
 
     /// A muscle tension is negative.
@@ -163,21 +200,62 @@ pub enum Error {
     },
 }
 
+/// How many values (or which shape) an array has or should have.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Extent {
+    /// Exactly this many values.
+    Values(usize),
+    /// A whole multiple of this many values.
+    MultipleOf(usize),
+    /// This shape (an n-dimensional array).
+    Shape(Vec<usize>),
+}
+
+impl fmt::Display for Extent {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Extent::Values(k) => write!(f, "{k} values"),
+            Extent::MultipleOf(k) => write!(f, "a multiple of {k} values"),
+            Extent::Shape(s) => write!(f, "shape {}", fmt_shape(s)),
+        }
+    }
+}
+
+/// A shape as Python writes it: `(3,)`, `(3, 2)`, `()`.
+pub fn fmt_shape(s: &[usize]) -> String {
+    match s {
+        [x] => format!("({x},)"),
+        _ => format!("({})", s.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+fn layout_suffix(layout: &str) -> String {
+    if layout.is_empty() {
+        String::new()
+    } else {
+        format!(" ({layout})")
+    }
+}
+
+fn at_sample(sample: &Option<usize>) -> String {
+    match sample {
+        Some(s) => format!(" at sample {s}"),
+        None => String::new(),
+    }
+}
+
 impl Error {
-    /// Muscle `muscle` of `chain` has its attachment points `distance` apart in `sample`, no
-    /// more than [`crate::engine::COINCIDENT_TOLERANCE`].
-    pub(crate) fn coincident_attachments(
-        chain: &crate::model::Chain,
-        sample: usize,
-        muscle: usize,
-        distance: f64,
-    ) -> Error {
-        Error::CoincidentAttachments {
-            sample,
-            muscle,
-            name: chain.muscle_names()[muscle].to_owned(),
-            distance,
-            tolerance: crate::engine::COINCIDENT_TOLERANCE,
+    /// A shape error: `argument` should hold `expected` (laid out as `layout`), holds `found`.
+    pub fn shape(argument: impl Into<String>, expected: Extent, found: Extent, layout: impl Into<String>) -> Error {
+        Error::Shape { argument: argument.into(), expected, found, layout: layout.into() }
+    }
+
+    /// The first sample this error is about, for errors found while evaluating a batch.
+    pub fn sample(&self) -> Option<usize> {
+        match self {
+            Error::NegativeTension { sample, .. } | Error::CoincidentAttachments { sample, .. } => Some(*sample),
+            Error::SingularMassMatrix { sample, .. } => *sample,
+            _ => None,
         }
     }
 
@@ -191,11 +269,14 @@ impl Error {
             | Error::UnknownBody { .. }
             | Error::BodyIndexOutOfRange { .. }
             | Error::MuscleOnOneBody { .. }
-            | Error::DuplicateName { .. } => ErrorKind::Model,
+            | Error::DuplicateName { .. }
+            | Error::SingularMassMatrix { .. } => ErrorKind::Model,
             Error::Shape { .. } => ErrorKind::Shape,
-            Error::NegativeTension { .. } | Error::CoincidentAttachments { .. } | Error::InvalidOption { .. } => {
-                ErrorKind::Input
-            }
+            Error::NegativeTension { .. }
+            | Error::CoincidentAttachments { .. }
+            | Error::InvalidOption { .. }
+            | Error::MissingInput { .. }
+            | Error::UnusedInput { .. } => ErrorKind::Input,
         }
     }
 }

@@ -19,7 +19,7 @@
 //! component along the (rotated) y axis $\hat w$ of that link. The map is linear, so the
 //! contributions of the sources resolve the same way and still add up to the total.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Extent, Result};
 use crate::model::Chain;
 
 /// Which of the two bodies at a joint the force is resolved on.
@@ -69,11 +69,12 @@ pub fn resolve_joint_forces(
 ) -> Result<()> {
     let n = chain.n_links();
     if theta.len() % n != 0 {
-        return Err(Error::Shape {
-            argument: "theta".into(),
-            expected: format!("a multiple of {n} values (samples x {n} links)"),
-            found: format!("{} values", theta.len()),
-        });
+        return Err(Error::shape(
+            "theta",
+            Extent::MultipleOf(n),
+            Extent::Values(theta.len()),
+            format!("samples x {n} links"),
+        ));
     }
     let big_n = theta.len() / n;
     if let Some(&bad) = joints.iter().find(|&&k| k == 0 || k > n) {
@@ -87,20 +88,17 @@ pub fn resolve_joint_forces(
     let len = big_n * nj * per_joint * 2;
     for (argument, l) in [("forces", forces.len()), ("out", out.len())] {
         if l != len {
-            return Err(Error::Shape {
-                argument: argument.into(),
-                expected: format!("{len} values ({big_n} samples x {nj} joints x {per_joint} x 2)"),
-                found: format!("{l} values"),
-            });
+            return Err(Error::shape(
+                argument,
+                Extent::Values(len),
+                Extent::Values(l),
+                format!("{big_n} samples x {nj} joints x {per_joint} x 2"),
+            ));
         }
     }
     if let Some(a) = frame_angle {
         if a.len() != nj {
-            return Err(Error::Shape {
-                argument: "frame_angle".into(),
-                expected: format!("{nj} values (one per joint)"),
-                found: format!("{} values", a.len()),
-            });
+            return Err(Error::shape("frame_angle", Extent::Values(nj), Extent::Values(a.len()), "one per joint"));
         }
     }
     for s in 0..big_n {

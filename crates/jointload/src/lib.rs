@@ -54,16 +54,19 @@
 //! requires. For any base load, Eq. (10) − Eq. (9) = −E and Eq. (24) − Eq. (23) =
 //! ((J_n − J_k) × E) · k̂, with E the `force_residual`.
 //!
-//! ## Two implementations
+//! ## Layers
 //!
-//! The engine evaluates the closed forms reordered with prefix and suffix sums in
-//! O(n + contacts + muscle spans) per sample: [`simd`] runs it for blocks of samples at once
-//! (one SIMD lane per sample; this is what [`inverse_dynamics`] uses), [`engine`] one sample
-//! at a time (the scalar reference, [`inverse_dynamics_scalar_into`]). The [`paper`] module
-//! holds literal, per-sample transcriptions of the numbered equations with the paper's index
-//! ranges; it is slow (Θ(n³)) and serves as the reference the tests hold the engine to.
-//! [`mod@contributions`] splits the loads by source; [`frames`] resolves joint forces into
-//! compression and shear.
+//! Every algorithm is a composition of the same steps of the paper, written once in
+//! [`stages`] (kinematics, body loads, muscle geometry, joint loads, the mass matrix), generic
+//! over the number type of a [`lanes::Lane`]: `f64` for one sample, a SIMD vector for a block of
+//! samples, the instruction set chosen at run time. [`mod@inverse_dynamics`] composes all of
+//! them at the given θ̈; [`mod@contributions`] splits the loads by source; [`dynamics`] builds
+//! the mass matrix, moment arms and forward dynamics on them. Every output of every
+//! algorithm is declared once in the [`outputs`] registry, and every batched algorithm runs on
+//! one driver, [`par`] (chunks, threads, per-worker scratch, the first error). The [`paper`]
+//! module holds literal, per-sample transcriptions of the numbered equations with the paper's
+//! index ranges; it is slow (Θ(n³)) and serves as the reference the tests hold the engine to.
+//! [`frames`] resolves joint forces into compression and shear.
 //!
 //! ## Example
 //!
@@ -112,26 +115,31 @@
 
 #![warn(missing_docs)]
 
-pub mod batch;
 pub mod contributions;
-pub mod engine;
+pub mod dynamics;
 pub mod error;
 pub mod frames;
+pub mod inputs;
+pub mod inverse_dynamics;
+pub mod kernel;
+pub mod lanes;
 pub mod model;
+pub mod outputs;
 pub mod paper;
-pub mod simd;
+pub mod par;
+pub mod stages;
 
 /// The README's Rust example, compiled and run as a doctest.
 #[cfg(doctest)]
 #[doc = include_str!("../../../README.md")]
 struct ReadmeDoctests;
 
-pub use batch::{
-    inverse_dynamics, inverse_dynamics_into, inverse_dynamics_scalar_into, Formulation, Inputs, Options, Outputs,
-    OutputsMut, Parallelism, PointFrame,
+pub use contributions::{contributions, contributions_into, source_labels, sources, Contributions, Source};
+pub use dynamics::{
+    forward_dynamics, forward_dynamics_into, mass_matrix, mass_matrix_into, moment_arms, moment_arms_into, Coordinates,
 };
-pub use contributions::{
-    contributions, contributions_into, source_labels, sources, Contributions, ContributionsMut, Source,
-};
-pub use error::{Error, ErrorKind, Result};
+pub use error::{Error, ErrorKind, Extent, Result};
+pub use inputs::{Formulation, Inputs, Options, Parallelism, PointFrame, Uses};
+pub use inverse_dynamics::{inverse_dynamics, inverse_dynamics_into, inverse_dynamics_scalar_into};
 pub use model::{polar, Attachment, Base, BodyRef, Chain, ChainSpec, Contact, Link, Muscle, DEFAULT_GRAVITY};
+pub use outputs::{Buffers, Output, Outputs, OutputsMut};

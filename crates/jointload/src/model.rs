@@ -17,6 +17,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
+/// Muscles whose attachment points are closer than this (m) have no defined line of action.
+pub const COINCIDENT_TOLERANCE: f64 = 1e-12;
+
 /// Standard gravity along −Y, m/s².
 pub const DEFAULT_GRAVITY: [f64; 2] = [0.0, -9.81];
 

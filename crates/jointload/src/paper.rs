@@ -191,10 +191,9 @@
 
 use nalgebra::Vector2;
 
-use crate::batch::{Inputs, PointFrame};
-use crate::engine::COINCIDENT_TOLERANCE;
-use crate::error::{Error, Result};
-use crate::model::Chain;
+use crate::error::{Error, Extent, Result};
+use crate::inputs::{Inputs, PointFrame};
+use crate::model::{Chain, COINCIDENT_TOLERANCE};
 
 /// A plane vector, world frame.
 pub type V2 = Vector2<f64>;
@@ -283,17 +282,15 @@ impl<'a> Sample<'a> {
     pub fn from_batch(chain: &Chain, inputs: &Inputs<'a>, s: usize) -> Result<Self> {
         let big_n = inputs.n_samples(chain)?;
         if s >= big_n {
-            return Err(Error::Shape {
+            return Err(Error::InvalidOption {
                 argument: "sample".into(),
                 expected: format!("a sample index below {big_n}"),
                 found: format!("{s}"),
             });
         }
         fn row<'b>(argument: &str, v: &'b [f64], s: usize, per: usize) -> Result<&'b [f64]> {
-            v.get(s * per..(s + 1) * per).ok_or_else(|| Error::Shape {
-                argument: argument.into(),
-                expected: format!("at least {} values", (s + 1) * per),
-                found: format!("{} values", v.len()),
+            v.get(s * per..(s + 1) * per).ok_or_else(|| {
+                Error::shape(argument, Extent::Values((s + 1) * per), Extent::Values(v.len()), "at least")
             })
         }
         let (n, m, c) = (chain.n_links(), chain.n_muscles(), chain.n_contacts());
@@ -302,7 +299,7 @@ impl<'a> Sample<'a> {
             index: s,
             theta: row("theta", inputs.theta, s, n)?,
             theta_dot: row("theta_dot", inputs.theta_dot, s, n)?,
-            theta_ddot: row("theta_ddot", inputs.theta_ddot, s, n)?,
+            theta_ddot: row("theta_ddot", inputs.theta_ddot.unwrap_or_default(), s, n)?,
             muscle_forces: opt("muscle_forces", inputs.muscle_forces, m)?,
             contact_forces: opt("contact_forces", inputs.contact_forces, 2 * c)?,
             contact_points: opt("contact_points", inputs.contact_points, 2 * c)?,
@@ -402,11 +399,9 @@ impl State {
         let (nm, nc) = (chain.n_muscles(), chain.n_contacts());
         let check = |argument: &str, v: Option<&[f64]>, len: usize| -> Result<()> {
             match v {
-                Some(v) if v.len() != len => Err(Error::Shape {
-                    argument: argument.into(),
-                    expected: format!("{len} values for one sample"),
-                    found: format!("{} values", v.len()),
-                }),
+                Some(v) if v.len() != len => {
+                    Err(Error::shape(argument, Extent::Values(len), Extent::Values(v.len()), "one sample"))
+                }
                 _ => Ok(()),
             }
         };
@@ -504,7 +499,13 @@ impl State {
             let f_j2j1 = if tension == 0.0 {
                 V2::zeros()
             } else if len <= COINCIDENT_TOLERANCE {
-                return Err(Error::coincident_attachments(chain, sample.index, mi, len));
+                return Err(Error::CoincidentAttachments {
+                    sample: sample.index,
+                    muscle: mi,
+                    name: chain.muscle_names()[mi].to_owned(),
+                    distance: len,
+                    tolerance: COINCIDENT_TOLERANCE,
+                });
             } else {
                 d * (tension / len)
             };
@@ -1104,10 +1105,10 @@ fn require_links(s: &State, n: usize) -> Result<()> {
     if s.n == n {
         Ok(())
     } else {
-        Err(Error::Shape {
+        Err(Error::InvalidOption {
             argument: "state".into(),
-            expected: format!("a {n}-link chain"),
-            found: format!("{} links", s.n),
+            expected: format!("a state of a {n}-link chain"),
+            found: format!("one of {} links", s.n),
         })
     }
 }

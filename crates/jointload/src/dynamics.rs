@@ -1,0 +1,334 @@
+//! The mass matrix, moment arms and forward dynamics, composed from the same stages as
+//! inverse dynamics.
+//!
+//! * **Mass matrix** ([`mass_matrix`]): kinematics (û_i and the centre-of-mass offsets
+//!   r_i) → [`stages::mass_matrix::assemble`]. In absolute angles,
+//!   $T = \tfrac12\dot\theta^{\mathsf T}M\dot\theta$; in relative joint angles
+//!   ($q_k = \theta_k - \theta_{k-1}$, θ = T q) $M_q = T^{\mathsf T}MT$, which is what a
+//!   recursive-composite-rigid-body algorithm (Pinocchio's `crba`) returns for a chain of
+//!   revolute joints about the plane's normal. O(n²) per sample.
+//! * **Moment arms** ([`moment_arms`]): kinematics (û_i, J_i) →
+//!   [`stages::muscles::lines_of_action`]: $R_{km} = \partial\tau^M_k/\partial T_m$, Eq. (22)
+//!   per unit tension, exactly 0 where muscle m does not span joint k.
+//! * **Forward dynamics** ([`forward_dynamics`]): inverse dynamics at θ̈ = 0 (distal form:
+//!   the joint torques it requires, $\tau^0$, and the muscles' torques $\tau^M$), the mass
+//!   matrix, then one solve per sample. With the applied joint torques $\tau^a$ (ideal
+//!   actuators, default 0), the accelerations are those for which the torque the dynamics
+//!   requires equals what the actuators and the muscles provide,
+//!   $\tau(\ddot\theta) = \tau^a + \tau^M$. Since $\tau(\ddot\theta) = \tau^0 + $ (the
+//!   distal suffix sums of $M\ddot\theta$), in generalised forces $Q_k = x_k - x_{k+1}$ of
+//!   $x = \tau^a + \tau^M - \tau^0$:
+//!
+//!   $$M\ddot\theta = Q,$$
+//!
+//!   so `inverse_dynamics(θ, θ̇, θ̈).residual_torque` equals $\tau^a$ at the θ̈ returned. The
+//!   distal form is used because it does not depend on the base's load.
+//!
+//! ## The linear algebra, and why it is not faer's
+//!
+//! M is factored by Cholesky (M = L Lᵀ) and solved in place, per sample, by
+//! [`stages::mass_matrix::factor_and_solve`], written once over lanes: in the batched path
+//! four samples are factored at once, one per SIMD lane, with no branches but the pivot
+//! check. Per sample this is n³/6 + O(n²) multiply–adds. A per-sample call of a general
+//! dense library (faer's `Llt`) pays a fixed cost per matrix — a matrix header, a dynamic
+//! dispatch on size, scalar code for tiny sizes — that is larger than the whole
+//! factorisation for the n ≤ 12 of musculoskeletal chains, and vectorises within one matrix
+//! rather than across samples. The criterion bench `dynamics` times both on the same
+//! matrices (see the README's Performance section for the numbers); the lane-wise
+//! factorisation is what the batched path runs.
+//!
+//! ## Singular models
+//!
+//! A link with no rotational inertia about its joint (inertia 0, centre of mass on the joint
+//! and nothing distal) makes M singular in every posture: the mass matrix and forward
+//! dynamics refuse such a chain with [`Error::SingularMassMatrix`] (a model error) before
+//! computing anything. A chain of point masses can also be singular in particular postures;
+//! forward dynamics reports the first such sample (its pivot falls below
+//! [`PIVOT_TOLERANCE`](stages::mass_matrix::PIVOT_TOLERANCE) of its diagonal entry).
+
+use crate::error::{Error, Extent, Result};
+use crate::inputs::{Inputs, Parallelism, Uses};
+use crate::kernel::{run_block, BlockKernel};
+use crate::lanes::{Isa, Lane, F};
+use crate::model::Chain;
+use crate::outputs::{Buffers, Dims, Output};
+use crate::stages::kinematics::{directions, offset};
+use crate::stages::{body_loads, joint_loads, mass_matrix as mm, muscles, Workspace};
+
+/// Samples per work item on several threads.
+const CHUNK: usize = 256;
+
+/// The coordinates a mass matrix is expressed in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Coordinates {
+    /// The absolute link angles θ_i (the paper's).
+    #[default]
+    Absolute,
+    /// The relative joint angles q_k = θ_k − θ_{k−1} (q_1 = θ_1).
+    Relative,
+}
+
+fn n_samples(chain: &Chain, theta: &[f64]) -> Result<usize> {
+    let n = chain.n_links();
+    if theta.len() % n != 0 {
+        return Err(Error::shape(
+            "theta",
+            Extent::MultipleOf(n),
+            Extent::Values(theta.len()),
+            format!("samples x {n} links"),
+        ));
+    }
+    Ok(theta.len() / n)
+}
+
+/// Run `kernel` over the batch into the one output `output`.
+fn drive<K: BlockKernel>(
+    chain: &Chain,
+    kernel: &K,
+    big_n: usize,
+    output: Output,
+    algorithm: &str,
+    parallelism: Parallelism,
+    out: &mut [f64],
+) -> Result<()> {
+    let dims = kernel.dims();
+    let out = Buffers::new().with(output, out);
+    out.check(big_n, &dims, &[output], algorithm)?;
+    let isa = Isa::detect();
+    crate::par::run(
+        big_n,
+        CHUNK,
+        parallelism,
+        &dims,
+        out,
+        || Workspace::<F>::new(chain),
+        |ws, a, b, o| run_block(kernel, isa, ws, a, b, o),
+    )
+}
+
+struct MassMatrixKernel<'a> {
+    chain: &'a Chain,
+    theta: &'a [f64],
+    mu: Vec<f64>,
+    coordinates: Coordinates,
+}
+
+impl BlockKernel for MassMatrixKernel<'_> {
+    fn dims(&self) -> Dims {
+        Dims::of(self.chain)
+    }
+    #[inline(always)]
+    fn block<L: Lane>(
+        &self,
+        ws: &mut Workspace<L>,
+        s0: usize,
+        valid: usize,
+        o0: usize,
+        out: &mut Buffers<'_>,
+    ) -> Result<()> {
+        let ch = self.chain;
+        let n = ch.n_links();
+        ws.bad = L::load_rows(&mut ws.th[..n], self.theta, s0, valid, n, 0);
+        directions(&ws.th[..n], &mut ws.u[1..=n]);
+        for i in 1..=n {
+            ws.r[i] = offset(ws.u[i], ch.coms()[i]);
+        }
+        mm::assemble(ws, ch, &self.mu);
+        if self.coordinates == Coordinates::Relative {
+            mm::to_relative(&mut ws.mm, n);
+        }
+        if let Some(b) = out.get_mut(Output::MassMatrix) {
+            let m = &ws.mm;
+            L::store_rows(b, o0, valid, n * n, 0, n * n, |i| m[i]);
+        }
+        Ok(())
+    }
+}
+
+/// The mass matrix of every sample (`N × n × n`, row-major) into `out`.
+///
+/// `theta`: `N × n` absolute link angles. A sample with a non-finite angle is NaN.
+pub fn mass_matrix_into(
+    chain: &Chain,
+    theta: &[f64],
+    coordinates: Coordinates,
+    parallelism: Parallelism,
+    out: &mut [f64],
+) -> Result<()> {
+    let big_n = n_samples(chain, theta)?;
+    mm::check_model(chain)?;
+    let kernel = MassMatrixKernel { chain, theta, mu: mm::suffix_masses(chain), coordinates };
+    drive(chain, &kernel, big_n, Output::MassMatrix, "the mass matrix", parallelism, out)
+}
+
+/// [`mass_matrix_into`], returning the `N × n × n` matrices.
+///
+/// # Example
+///
+/// ```
+/// use jointload::dynamics::{mass_matrix, Coordinates};
+/// use jointload::{Chain, ChainSpec, Link, Parallelism};
+/// // A rod turning about one end: M = I_C + m l_C².
+/// let chain = Chain::new(ChainSpec { links: vec![Link::new("rod", 1.0, 2.0, [0.5, 0.0], 0.1)], ..Default::default() })
+///     .unwrap();
+/// let m = mass_matrix(&chain, &[0.3], Coordinates::Absolute, Parallelism::Sequential).unwrap();
+/// assert!((m[0] - (0.1 + 2.0 * 0.25)).abs() < 1e-15);
+/// ```
+pub fn mass_matrix(
+    chain: &Chain,
+    theta: &[f64],
+    coordinates: Coordinates,
+    parallelism: Parallelism,
+) -> Result<Vec<f64>> {
+    let big_n = n_samples(chain, theta)?;
+    let n = chain.n_links();
+    let mut out = vec![0.0; big_n * n * n];
+    mass_matrix_into(chain, theta, coordinates, parallelism, &mut out)?;
+    Ok(out)
+}
+
+struct MomentArmsKernel<'a> {
+    chain: &'a Chain,
+    theta: &'a [f64],
+}
+
+impl BlockKernel for MomentArmsKernel<'_> {
+    fn dims(&self) -> Dims {
+        Dims::of(self.chain)
+    }
+    #[inline(always)]
+    fn block<L: Lane>(
+        &self,
+        ws: &mut Workspace<L>,
+        s0: usize,
+        valid: usize,
+        o0: usize,
+        out: &mut Buffers<'_>,
+    ) -> Result<()> {
+        let ch = self.chain;
+        let (n, m) = (ch.n_links(), ch.n_muscles());
+        ws.bad = L::load_rows(&mut ws.th[..n], self.theta, s0, valid, n, 0);
+        body_loads::positions(ws, ch);
+        let err = muscles::lines_of_action(ws, ch, s0, valid);
+        if let Some(b) = out.get_mut(Output::MomentArms) {
+            let ws = &*ws;
+            L::store_rows(b, o0, valid, n * m, 0, n * m, |i| muscles::moment_arm(ws, ch, i / m + 1, i % m));
+        }
+        err
+    }
+}
+
+/// The moment arms of every muscle about every joint (`N × n × M`, row-major) into `out`.
+///
+/// A muscle whose attachment points coincide in some sample has no line of action there:
+/// [`Error::CoincidentAttachments`] for the first such sample (its moment arms are 0 in it).
+pub fn moment_arms_into(chain: &Chain, theta: &[f64], parallelism: Parallelism, out: &mut [f64]) -> Result<()> {
+    let big_n = n_samples(chain, theta)?;
+    let kernel = MomentArmsKernel { chain, theta };
+    drive(chain, &kernel, big_n, Output::MomentArms, "the moment arms", parallelism, out)
+}
+
+/// [`moment_arms_into`], returning the `N × n × M` moment arms.
+pub fn moment_arms(chain: &Chain, theta: &[f64], parallelism: Parallelism) -> Result<Vec<f64>> {
+    let big_n = n_samples(chain, theta)?;
+    let mut out = vec![0.0; big_n * chain.n_links() * chain.n_muscles()];
+    moment_arms_into(chain, theta, parallelism, &mut out)?;
+    Ok(out)
+}
+
+struct ForwardKernel<'c, 'i> {
+    chain: &'c Chain,
+    inputs: Inputs<'i>,
+    mu: Vec<f64>,
+}
+
+impl BlockKernel for ForwardKernel<'_, '_> {
+    fn dims(&self) -> Dims {
+        Dims::of(self.chain)
+    }
+    #[inline(always)]
+    fn block<L: Lane>(
+        &self,
+        ws: &mut Workspace<L>,
+        s0: usize,
+        valid: usize,
+        o0: usize,
+        out: &mut Buffers<'_>,
+    ) -> Result<()> {
+        let (ch, inp) = (self.chain, &self.inputs);
+        let n = ch.n_links();
+        let has_contacts = body_loads::has_contacts(inp);
+        let need_j = has_contacts || inp.muscle_forces.is_some();
+        let mut bad = L::zero();
+        let g = body_loads::gravity(ch, inp, s0, valid, &mut bad);
+        bad += L::load_rows(&mut ws.th[..n], inp.theta, s0, valid, n, 0);
+        bad += L::load_rows(&mut ws.thd[..n], inp.theta_dot, s0, valid, n, 0);
+        ws.thdd[..n].fill(L::zero());
+        match inp.joint_torque {
+            Some(t) => bad += L::load_rows(&mut ws.tau_in[..n], t, s0, valid, n, 0),
+            None => ws.tau_in[..n].fill(L::zero()),
+        }
+        // Inverse dynamics at θ̈ = 0: τ⁰ and τ^M.
+        body_loads::links(ws, ch, g, need_j, true);
+        if has_contacts {
+            body_loads::contacts(ws, ch, inp, s0, valid, &mut bad);
+        }
+        let mut err = muscles::spanning_loads(ws, ch, inp.muscle_forces, s0, valid, &mut bad);
+        joint_loads::joint_loads(ws, ch.lengths(), n, crate::inputs::Formulation::Distal);
+        ws.bad = bad;
+        // Q_k = x_k − x_{k+1} of x_k = τ^a_k + τ^M_k − τ⁰_k (x_{n+1} = 0).
+        let Workspace { tau_in, tm, tau, rhs, .. } = &mut *ws;
+        let x = |k: usize| if k > n { L::zero() } else { tau_in[k - 1] + tm[k] - tau[k] };
+        for k in 1..=n {
+            rhs[k - 1] = x(k) - x(k + 1);
+        }
+        mm::assemble(ws, ch, &self.mu);
+        let solve = mm::factor_and_solve(ws, ch, s0, valid);
+        if err.is_ok() {
+            err = solve;
+        }
+        if let Some(b) = out.get_mut(Output::ThetaDdot) {
+            let x = &ws.rhs;
+            L::store_rows(b, o0, valid, n, 0, n, |k| x[k]);
+        }
+        err
+    }
+}
+
+/// The angular accelerations θ̈ (`N × n`) that the loads, the muscle tensions and the
+/// applied joint torques (`inputs.joint_torque`, default 0) produce, into `out`.
+///
+/// `inputs` is built with [`Inputs::state`] (no θ̈). Checks as inverse dynamics does (shapes,
+/// tensions), and [`Error::SingularMassMatrix`] for a chain whose mass matrix is singular. A
+/// sample with a non-finite input is NaN.
+pub fn forward_dynamics_into(
+    chain: &Chain,
+    inputs: &Inputs<'_>,
+    parallelism: Parallelism,
+    out: &mut [f64],
+) -> Result<()> {
+    let big_n = inputs.validate_for(chain, &Uses::FORWARD_DYNAMICS)?;
+    mm::check_model(chain)?;
+    let kernel = ForwardKernel { chain, inputs: *inputs, mu: mm::suffix_masses(chain) };
+    drive(chain, &kernel, big_n, Output::ThetaDdot, "forward dynamics", parallelism, out)
+}
+
+/// [`forward_dynamics_into`], returning θ̈ (`N × n`).
+///
+/// # Example
+///
+/// ```
+/// use jointload::dynamics::forward_dynamics;
+/// use jointload::{Chain, ChainSpec, Inputs, Link, Parallelism};
+/// // A horizontal rod released from rest falls with θ̈ = −m g l_C / (I_C + m l_C²).
+/// let chain = Chain::new(ChainSpec { links: vec![Link::new("rod", 1.0, 2.0, [0.5, 0.0], 0.1)], ..Default::default() })
+///     .unwrap();
+/// let a = forward_dynamics(&chain, &Inputs::state(&[0.0], &[0.0]), Parallelism::Sequential).unwrap();
+/// assert!((a[0] + 2.0 * 9.81 * 0.5 / (0.1 + 2.0 * 0.25)).abs() < 1e-12);
+/// ```
+pub fn forward_dynamics(chain: &Chain, inputs: &Inputs<'_>, parallelism: Parallelism) -> Result<Vec<f64>> {
+    let big_n = inputs.validate_for(chain, &Uses::FORWARD_DYNAMICS)?;
+    let mut out = vec![0.0; big_n * chain.n_links()];
+    forward_dynamics_into(chain, inputs, parallelism, &mut out)?;
+    Ok(out)
+}

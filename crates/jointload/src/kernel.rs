@@ -1,0 +1,97 @@
+//! Block kernels and how a range of samples runs through one.
+//!
+//! An algorithm's kernel evaluates one block of `L::WIDTH` samples into the workspace and
+//! writes its outputs ([`BlockKernel::block`]). [`run_lanes`] walks a range of samples block
+//! by block (a last, partial block repeats its last sample and writes only its real ones)
+//! and gives every output of a sample with a non-finite input the value NaN. [`run_block`]
+//! runs it on [`F`] lanes compiled for the instruction set chosen at run time: the kernel
+//! and every stage it inlines are compiled once per instruction set.
+
+use crate::error::Result;
+use crate::lanes::{Isa, Lane, F};
+use crate::outputs::{Buffers, Dims};
+use crate::stages::Workspace;
+
+/// One algorithm's evaluation of a block of samples.
+pub trait BlockKernel: Sync {
+    /// The sizes of the outputs' axes.
+    fn dims(&self) -> Dims;
+    /// Evaluate samples `s0..s0 + valid` and write them at local sample `o0` of `out`; set
+    /// `ws.bad` (NaN in a lane with a non-finite input). Returns the first error of the block.
+    fn block<L: Lane>(
+        &self,
+        ws: &mut Workspace<L>,
+        s0: usize,
+        valid: usize,
+        o0: usize,
+        out: &mut Buffers<'_>,
+    ) -> Result<()>;
+}
+
+/// Samples `start..end` block by block into `out`, which holds exactly those samples.
+#[inline(always)]
+pub fn run_lanes<K: BlockKernel, L: Lane>(
+    k: &K,
+    ws: &mut Workspace<L>,
+    start: usize,
+    end: usize,
+    mut out: Buffers<'_>,
+) -> Result<()> {
+    let dims = k.dims();
+    let mut first = None;
+    let mut s0 = start;
+    while s0 < end {
+        let valid = L::WIDTH.min(end - s0);
+        if let (Err(e), None) = (k.block(ws, s0, valid, s0 - start, &mut out), &first) {
+            first = Some(e);
+        }
+        if ws.bad.any_nan() {
+            for lane in 0..valid {
+                if ws.bad.get(lane).is_nan() {
+                    out.fill_nan(s0 - start + lane, &dims);
+                }
+            }
+        }
+        s0 += L::WIDTH;
+    }
+    first.map_or(Ok(()), Err)
+}
+
+/// [`run_lanes`] on [`F`] lanes with the instruction set `isa` (one the CPU supports: see
+/// [`Isa::supported_or_baseline`]).
+pub fn run_block<K: BlockKernel>(
+    k: &K,
+    isa: Isa,
+    ws: &mut Workspace<F>,
+    start: usize,
+    end: usize,
+    out: Buffers<'_>,
+) -> Result<()> {
+    match isa.supported_or_baseline() {
+        // SAFETY: the CPU was detected to support the instruction set.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => unsafe { avx512(k, ws, start, end, out) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { avx2(k, ws, start, end, out) },
+        _ => run_lanes(k, ws, start, end, out),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn avx512<K: BlockKernel>(
+    k: &K,
+    ws: &mut Workspace<F>,
+    start: usize,
+    end: usize,
+    out: Buffers<'_>,
+) -> Result<()> {
+    run_lanes(k, ws, start, end, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn avx2<K: BlockKernel>(k: &K, ws: &mut Workspace<F>, start: usize, end: usize, out: Buffers<'_>) -> Result<()> {
+    run_lanes(k, ws, start, end, out)
+}

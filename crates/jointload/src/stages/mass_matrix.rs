@@ -1,0 +1,177 @@
+//! The mass matrix: the θ̈ coefficients of the paper's moment equations, Eqs. (17)–(21), and
+//! its Cholesky factorisation and solve.
+//!
+//! In absolute angles the kinetic energy is $T = \tfrac12\dot\theta^{\mathsf T} M\dot\theta$
+//! with (see [`super::kinematics`] for the velocity Jacobian of the centres of mass)
+//!
+//! $$M_{kk} = I_{C_k} + m_k|\vec r_k|^2 + \mu_{k+1} l_k^2,\qquad
+//! M_{jk} = M_{kj} = l_j\hat u_j\cdot\vec h_k \quad (j < k),\qquad
+//! \vec h_k = \mu_{k+1} l_k\hat u_k + m_k\vec r_k,$$
+//!
+//! where $\mu_p = \sum_{i \ge p} m_i$ is the mass distal to joint p. The generalised forces of
+//! the joint torques are $Q_k = \tau_k - \tau_{k+1}$ ($\tau_{n+1} = 0$), and Eq. (20) shows
+//! that the θ̈ part of $\tau_k - \tau_{k+1}$ is row k of $M\ddot\theta$: the equations of
+//! motion read $M\ddot\theta + \vec h(\theta, \dot\theta, \text{loads}) = Q$. Assembly costs
+//! O(n²) per sample.
+//!
+//! M is symmetric positive semi-definite, and definite unless some motion moves no mass: a
+//! link with no rotational inertia about its joint ($I_C = 0$, centre of mass on the joint and
+//! nothing distal, or $l = 0$) makes it singular in every posture ([`check_model`]); chains of
+//! point masses can also be singular in particular postures, which the factorisation reports
+//! by its pivots.
+
+use super::Workspace;
+use crate::error::{Error, Result};
+use crate::lanes::Lane;
+use crate::model::Chain;
+
+/// Relative size of a Cholesky pivot (against its diagonal entry) below which the mass
+/// matrix of a sample counts as singular.
+pub const PIVOT_TOLERANCE: f64 = 1e-12;
+
+/// $\mu_p = \sum_{i \ge p} m_i$ for p = 0..=n+1 (entry n + 1 is 0).
+pub fn suffix_masses(chain: &Chain) -> Vec<f64> {
+    let n = chain.n_links();
+    let mut mu = vec![0.0; n + 2];
+    for p in (0..=n).rev() {
+        mu[p] = mu[p + 1] + chain.masses()[p];
+    }
+    mu
+}
+
+/// The model-level singularity: a link whose diagonal entry
+/// $I_{C_k} + m_k|\vec r_k|^2 + \mu_{k+1} l_k^2$ is zero turns without moving any mass.
+pub fn check_model(chain: &Chain) -> Result<()> {
+    let mu = suffix_masses(chain);
+    for k in 1..=chain.n_links() {
+        let [x, y] = chain.coms()[k];
+        let l = chain.lengths()[k];
+        let diag = chain.inertias()[k] + chain.masses()[k] * (x * x + y * y) + mu[k + 1] * l * l;
+        if diag <= 0.0 {
+            let reason = if mu[k + 1] > 0.0 {
+                "it has no rotational inertia about its joint (inertia 0, centre of mass on the joint, length 0)"
+            } else {
+                "it has no rotational inertia about its joint (inertia 0, centre of mass on the joint and nothing distal to it)"
+            };
+            return Err(Error::SingularMassMatrix {
+                index: k - 1,
+                link: chain.body_name(k).unwrap_or_default().to_owned(),
+                sample: None,
+                reason: reason.to_owned(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// M into `mm` (row-major n × n, both triangles) from `u` and `r`; `mu` from
+/// [`suffix_masses`].
+#[inline(always)]
+pub fn assemble<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, mu: &[f64]) {
+    let n = chain.n_links();
+    ws.ensure_mass_matrix();
+    let (l, m, ic) = (chain.lengths(), chain.masses(), chain.inertias());
+    let Workspace { u, r, mm, prefix: lu, .. } = ws;
+    // l_j û_j, reused for every k > j.
+    for j in 1..=n {
+        lu[j] = u[j].scale1(l[j]);
+    }
+    for k in 1..=n {
+        let h = u[k].scale1(mu[k + 1] * l[k]).add(r[k].scale1(m[k]));
+        mm[(k - 1) * n + k - 1] = L::splat(ic[k]) + r[k].dot(r[k]) * m[k] + L::splat(mu[k + 1] * l[k] * l[k]);
+        for j in 1..k {
+            let x = lu[j].dot(h);
+            mm[(j - 1) * n + k - 1] = x;
+            mm[(k - 1) * n + j - 1] = x;
+        }
+    }
+}
+
+/// Factor `mm` = L Lᵀ in place (L in the lower triangle, the upper one left as it was) and
+/// solve M x = `rhs` in place. A lane whose pivot k falls to [`PIVOT_TOLERANCE`] of its
+/// diagonal entry is singular: it gets NaN, and the first such lane among the `valid` ones
+/// whose inputs are finite is reported.
+#[inline(always)]
+pub fn factor_and_solve<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, s0: usize, valid: usize) -> Result<()> {
+    let n = chain.n_links();
+    let Workspace { mm, rhs, bad, .. } = ws;
+    let mut err = Ok(());
+    for k in 0..n {
+        let row_k = k * n;
+        let mut s = mm[row_k + k];
+        for p in 0..k {
+            s -= mm[row_k + p] * mm[row_k + p];
+        }
+        let diag = mm[row_k + k];
+        for lane in 0..L::WIDTH {
+            if !(s.get(lane) > PIVOT_TOLERANCE * diag.get(lane)) {
+                if err.is_ok() && lane < valid && !bad.get(lane).is_nan() {
+                    err = Err(Error::SingularMassMatrix {
+                        index: k,
+                        link: chain.body_name(k + 1).unwrap_or_default().to_owned(),
+                        sample: Some(s0 + lane),
+                        reason: "no acceleration of this link follows from the loads in this posture".to_owned(),
+                    });
+                }
+                s.set(lane, f64::NAN);
+            }
+        }
+        let lkk = s.sqrt();
+        mm[row_k + k] = lkk;
+        let inv = L::splat(1.0) / lkk;
+        for i in k + 1..n {
+            let row_i = i * n;
+            let mut x = mm[row_i + k];
+            for p in 0..k {
+                x -= mm[row_i + p] * mm[row_k + p];
+            }
+            mm[row_i + k] = x * inv;
+        }
+    }
+    // L y = b, then Lᵀ x = y.
+    let rhs = &mut rhs[..n];
+    for i in 0..n {
+        let mut x = rhs[i];
+        for p in 0..i {
+            x -= mm[i * n + p] * rhs[p];
+        }
+        rhs[i] = x / mm[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut x = rhs[i];
+        for p in i + 1..n {
+            x -= mm[p * n + i] * rhs[p];
+        }
+        rhs[i] = x / mm[i * n + i];
+    }
+    err
+}
+
+/// The mass matrix in relative joint angles, $M_q = T^{\mathsf T} M T$ with θ = T q
+/// ($q_k = \theta_k - \theta_{k-1}$): $(M_q)_{ab} = \sum_{j \ge a}\sum_{k \ge b} M_{jk}$,
+/// in place, O(n²).
+#[inline(always)]
+pub fn to_relative<L: Lane>(mm: &mut [L], n: usize) {
+    for j in 0..n {
+        for b in (0..n.saturating_sub(1)).rev() {
+            let x = mm[j * n + b] + mm[j * n + b + 1];
+            mm[j * n + b] = x;
+        }
+    }
+    for a in (0..n.saturating_sub(1)).rev() {
+        for b in 0..n {
+            let x = mm[a * n + b] + mm[(a + 1) * n + b];
+            mm[a * n + b] = x;
+        }
+    }
+}
+
+/// The generalised forces of joint torques: $Q_k = \tau_k - \tau_{k+1}$ ($\tau_{n+1} = 0$),
+/// for `tau[1..=n]`, into `q[0..n]`.
+#[inline(always)]
+pub fn generalised_forces<L: Lane>(tau: &[L], q: &mut [L], n: usize) {
+    for k in 1..=n {
+        let next = if k < n { tau[k + 1] } else { L::zero() };
+        q[k - 1] = tau[k] - next;
+    }
+}
