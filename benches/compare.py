@@ -609,6 +609,323 @@ def rel_err(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b))) / (scale if scale > 0 else 1.0)
 
 
+# --------------------------------------------------------------------------------------
+# Mass matrix and forward dynamics
+# --------------------------------------------------------------------------------------
+
+
+def lower_ones(n: int) -> np.ndarray:
+    """T with theta = T q: absolute angles are the cumulative sums of the relative ones."""
+    return np.tril(np.ones((n, n)))
+
+
+def torques_in_place(chain, x: np.ndarray, chunk: int = 1 << 16) -> None:
+    """Replace x[2] (the seeded theta_ddot) by jointload's joint torques at those accelerations.
+
+    In chunks, on all cores (set-up, not timed): forward dynamics of these torques must give
+    back the seeded accelerations.
+    """
+    kw: dict = {"outputs": ("joint_torque",)}
+    for start in range(0, x.shape[1], chunk):
+        sl = slice(start, start + chunk)
+        try:
+            r = chain.inverse_dynamics(x[0, sl], x[1, sl], x[2, sl], **kw)
+        except TypeError:  # a jointload without outputs=
+            kw = {}
+            r = chain.inverse_dynamics(x[0, sl], x[1, sl], x[2, sl])
+        x[2, sl] = r.joint_torque
+        del r
+
+
+def dynamics_section(args, jl, pin, aff: Affinity, machine: list[str], notes: list[str], cmdline: str) -> None:
+    """Mass matrix and forward dynamics against Pinocchio's aba / abaInParallel (SPEC §6-7)."""
+    have_aba = pin is not None and hasattr(pin, "abaInParallel") and hasattr(pin, "ModelPool")
+    dnotes = list(notes)
+    if pin is not None and not have_aba:
+        dnotes.append("This Pinocchio has no abaInParallel/ModelPool (built without OpenMP?): "
+                      "only pin.aba in a Python loop is reported.")
+    print("\n# Mass matrix and forward dynamics —", cmdline)
+    sys.stdout.flush()
+    rows = []
+    overheads = {}
+    for n in args.dyn_n:
+        t_start = time.perf_counter()
+        p = make_chain(n, args.seed)
+        chain = jointload_chain(jl, p)
+        # bytes per sample alive at once: theta, theta_dot, tau (3n), Pinocchio's relative q and
+        # v (2n) and its preallocated output (n), a fresh forward-dynamics result (n) and as much
+        # again for scratch; the mass matrix adds its n^2 on its own (possibly fewer) samples.
+        per_sample = 8 * (3 * n + 2 * n + n + 2 * n)
+        big_n = int(min(args.samples, args.max_gb * 1e9 // per_sample))
+        big_n = max(big_n, min(args.samples, 1000))
+        n_mass = int(min(big_n, max(1000, args.max_gb * 1e9 // (per_sample + 8 * n * n))))
+        n_pinb = int(min(big_n, max(50_000, 12_000_000 // n)))
+        n_loop = int(min(big_n, args.loop_samples))
+        print(f"\n## dynamics, n = {n}: N = {big_n:,} (mass matrix {n_mass:,}, pin batched {n_pinb:,}, "
+              f"loops {n_loop:,})")
+        sys.stdout.flush()
+
+        x = make_states(n, big_n, args.seed)
+        sub = slice(0, min(args.check, big_n))
+        seeded = x[2, sub].copy()
+        torques_in_place(chain, x)
+        theta, theta_dot, tau = x[0], x[1], x[2]  # each C-ordered (N, n)
+
+        # ---------------- agreement first ----------------
+        checks = []
+        fd = np.asarray(chain.forward_dynamics(theta[sub], theta_dot[sub], joint_torque=tau[sub], threads=1).theta_ddot)
+        fd2 = chain.forward_dynamics(theta[sub], theta_dot[sub], joint_torque=tau[sub], threads=2).theta_ddot
+        if not np.array_equal(fd, fd2):
+            die(f"n={n}: jointload forward_dynamics threads=2 differs from threads=1")
+        e = rel_err(fd, seeded)
+        checks.append(f"round trip θ̈ {e:.1e}")
+        if e > args.rtol:
+            die(f"n={n}: forward_dynamics(joint_torque=inverse_dynamics(θ̈).joint_torque) differs from θ̈ by {e:.2e} "
+                f"(relative; tolerance {args.rtol:g})")
+        mm = np.asarray(chain.mass_matrix(theta[sub], threads=1))
+        mm_rel = np.asarray(chain.mass_matrix(theta[sub], coordinates="relative", threads=1))
+        if not np.array_equal(mm, chain.mass_matrix(theta[sub], threads=2)):
+            die(f"n={n}: jointload mass_matrix threads=2 differs from threads=1")
+        t_mat = lower_ones(n)
+        e = rel_err(t_mat.T @ mm @ t_mat, mm_rel)
+        checks.append(f"M_q vs TᵀMT {e:.1e}")
+        if e > args.rtol:
+            die(f"n={n}: mass_matrix(coordinates='relative') differs from T^T M T by {e:.2e}")
+        q_all = v_all = None
+        pool = None
+        if pin is not None:
+            m_rel = max(n_loop, n_pinb if have_aba else 0, sub.stop)
+            q_all, v_all = to_relative(theta[:m_rel]), to_relative(theta_dot[:m_rel])
+            model = pinocchio_model(pin, p)
+            data = model.createData()
+            ddq_pin = np.empty((sub.stop, n))
+            m_pin = np.empty((sub.stop, n, n))
+            for s in range(sub.stop):
+                # Pinocchio's joint torques are jointload's tau_k (moment about J_k on links k..n).
+                ddq_pin[s] = pin.aba(model, data, q_all[s], v_all[s], tau[s])
+                c = np.array(pin.crba(model, data, q_all[s]))
+                m_pin[s] = np.triu(c) + np.triu(c, 1).T  # crba is only bound to fill the upper triangle
+            e1, e2 = rel_err(fd, np.cumsum(ddq_pin, axis=1)), rel_err(mm_rel, m_pin)
+            checks.append(f"pin.aba θ̈ {e1:.1e}, pin.crba M_q {e2:.1e}")
+            if e1 > args.rtol or e2 > args.rtol:
+                die(f"n={n}: jointload and Pinocchio disagree: forward dynamics {e1:.2e}, mass matrix {e2:.2e} "
+                    f"(relative; tolerance {args.rtol:g}). First sample: jointload {fd[0]}, "
+                    f"Pinocchio {np.cumsum(ddq_pin[0])}")
+            if have_aba:
+                pool = pin.ModelPool(model, 1)
+                a_b = np.empty((sub.stop, n)).T  # (n × N) column-major, like q_all[:m].T
+                pin.abaInParallel(1, pool, q_all[:sub.stop].T, v_all[:sub.stop].T, tau[:sub.stop].T, a_b)
+                e3 = rel_err(a_b.T, ddq_pin)
+                checks.append(f"abaInParallel vs aba {e3:.1e}")
+                if e3 > 1e-12:
+                    die(f"n={n}: abaInParallel (in-place output) differs from aba by {e3:.2e}: "
+                        "the output matrix was probably not written in place")
+        print(f"agreement on {sub.stop} samples (max |Δ| / max |ref|): " + "; ".join(checks))
+        del fd, fd2, mm, mm_rel
+
+        # ---------------- timers ----------------
+        timers: list[Timer] = []
+        fast, slow = args.repeats, min(3, args.repeats)
+
+        def jl_fd(th=theta, td=theta_dot, tq=tau):
+            r = chain.forward_dynamics(th, td, joint_torque=tq, threads=1)
+            return r, r.theta_ddot
+
+        timers.append(Timer("jl fd 1t", jl_fd, big_n, fast, 1))
+        th_m = theta[:n_mass]
+        timers.append(Timer("jl M 1t", lambda th=th_m: chain.mass_matrix(th, threads=1), n_mass, fast, 1))
+        if pin is not None:
+            if have_aba:
+                qb, vb, tb = q_all[:n_pinb].T, v_all[:n_pinb].T, tau[:n_pinb].T
+                a_out = np.empty((n_pinb, n)).T
+                a_out[...] = 0.0  # touched before the first timing
+                timers.append(Timer("pin aba batched 1t",
+                                    lambda: pin.abaInParallel(1, pool, qb, vb, tb, a_out), n_pinb, slow, 1))
+            ql, vl, tl = q_all[:n_loop], v_all[:n_loop], tau[:n_loop]
+            out_a = np.empty((n_loop, n))
+            out_m = np.empty((n_loop, n, n))
+
+            def pin_aba_loop():
+                aba = pin.aba
+                for s in range(n_loop):
+                    out_a[s] = aba(model, data, ql[s], vl[s], tl[s])
+
+            def pin_crba_loop():
+                crba = pin.crba
+                for s in range(n_loop):
+                    out_m[s] = crba(model, data, ql[s])
+
+            timers.append(Timer("pin aba loop", pin_aba_loop, n_loop, slow, 1))
+            timers.append(Timer("pin crba loop", pin_crba_loop, n_loop, slow, 1))
+
+        checksum = float(x.sum())
+        others = OtherLoad()
+        others.start()
+        run_timers(timers, aff)
+        other_load = others.stop()
+        if other_load > 0.05:
+            print(f"WARNING: other processes used {other_load:.0%} of the CPUs during the timings of n = {n}")
+        if float(x.sum()) != checksum:
+            die(f"n={n}: a tool modified its input arrays during the dynamics timings")
+        res = {t.name: t.ns_per_sample for t in timers}
+        counts = {t.name: t.samples for t in timers}
+        res["jl M + fd 1t"] = res["jl fd 1t"] + res["jl M 1t"]
+
+        # per-call cost of one sample (batch shape ())
+        one = (theta[0].copy(), theta_dot[0].copy(), tau[0].copy())
+        aff.single()
+        oh = {
+            "jl fd ()": per_call_us(lambda: chain.forward_dynamics(one[0], one[1], joint_torque=one[2], threads=1), 20000),
+            "jl M ()": per_call_us(lambda: chain.mass_matrix(one[0], threads=1), 20000),
+        }
+        if pin is not None:
+            q0, v0 = q_all[0].copy(), v_all[0].copy()
+            oh["pin.aba"] = per_call_us(lambda: pin.aba(model, data, q0, v0, one[2]), 20000)
+            oh["pin.crba"] = per_call_us(lambda: pin.crba(model, data, q0), 20000)
+        aff.all()
+        overheads[n] = oh
+
+        rows.append({"n": n, "N": big_n, "res": res, "counts": counts, "others": other_load})
+        print("ns/sample: " + ", ".join(f"{k} {fmt_ns(v)}" for k, v in res.items()))
+        print("per call (µs, min/median): " + ", ".join(f"{k} {a:.2f}/{b:.2f}" for k, (a, b) in oh.items()))
+        print(f"(n = {n} took {time.perf_counter() - t_start:.0f} s)")
+        sys.stdout.flush()
+        del x, theta, theta_dot, tau, timers, q_all, v_all, th_m
+        pool = None
+        gc.collect()
+
+    # ---------------- report ----------------
+    pin_col = "pin aba batched 1t"
+    cols = ["jl fd 1t", "jl M 1t", "jl M + fd 1t", pin_col, "pin aba loop", "pin crba loop"]
+    cols = [c for c in cols if any(c in r["res"] for r in rows)]
+    header = ["n", "N"] + cols + ["pin aba batched / jl fd", "pin aba batched / jl M", "pin aba batched / (jl M + fd)",
+                                  "pin crba loop / jl M", "jl fd ns/link", "others' load"]
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---:" for _ in header) + "|"]
+    for r in rows:
+        g = r["res"].get
+        cells = [str(r["n"]), f"{r['N']:,}"] + [fmt_ns(g(c)) for c in cols] + [
+            fmt_ratio(g(pin_col), g("jl fd 1t")),
+            fmt_ratio(g(pin_col), g("jl M 1t")),
+            fmt_ratio(g(pin_col), g("jl M + fd 1t")),
+            fmt_ratio(g("pin crba loop"), g("jl M 1t")),
+            fmt_ns(g("jl fd 1t") / r["n"]),
+            f"{r['others']:.0%}",
+        ]
+        out.append("| " + " | ".join(cells) + " |")
+    table = "\n".join(out)
+    timed = [c for c in cols if c != "jl M + fd 1t"]
+    counts = ["| n | " + " | ".join(timed) + " |", "|" + "|".join("---:" for _ in range(len(timed) + 1)) + "|"]
+    for r in rows:
+        counts.append(f"| {r['n']} | " + " | ".join(f"{r['counts'].get(c, 0):,}" for c in timed) + " |")
+    oh_keys = list(dict.fromkeys(k for o in overheads.values() for k in o))
+    oh_rows = ["| n | " + " | ".join(oh_keys) + " |", "|" + "|".join("---:" for _ in range(len(oh_keys) + 1)) + "|"]
+    for n, o in overheads.items():
+        oh_rows.append(f"| {n} | " + " | ".join(f"{o[k][0]:.2f}" if k in o else "—" for k in oh_keys) + " |")
+
+    verdict = []
+    by_n = {r["n"]: r["res"] for r in rows}
+
+    def ratio(a, b):
+        return a / b if a is not None and b is not None and b > 0 else None
+
+    in_target = [n for n in by_n if n in DYN_TARGET_NS]
+    if not in_target or pin_col not in cols:
+        verdict.append("- ≥ 10× faster than Pinocchio abaInParallel (1 thread) for n = 3..12: not assessed "
+                       "(no n in 3..12 in this run, or no abaInParallel)")
+    else:
+        for what, col in (("mass_matrix + forward_dynamics, both per sample (jl M + fd)", "jl M + fd 1t"),
+                          ("forward_dynamics alone", "jl fd 1t"), ("mass_matrix alone", "jl M 1t")):
+            xs = [(n, ratio(by_n[n].get(pin_col), by_n[n].get(col))) for n in in_target]
+            xs = [(n, v) for n, v in xs if v is not None]
+            ok = bool(xs) and all(v >= 10 for _, v in xs)
+            verdict.append(f"- ≥ 10× faster than Pinocchio abaInParallel (1 thread) for n = 3..12, {what}: "
+                           f"{'MET' if ok else 'NOT MET'} — " + ", ".join(f"{v:.1f}× (n={n})" for n, v in xs))
+    ns_ = sorted(by_n)
+    if len(ns_) >= 2:
+        for what, col in (("forward_dynamics", "jl fd 1t"), ("mass_matrix", "jl M 1t")):
+            slope = float(np.polyfit(np.log(ns_), np.log([by_n[n][col] for n in ns_]), 1)[0])
+            tail = [n for n in ns_ if n >= 6]
+            fits = f"{slope:.2f} over n = {ns_[0]}..{ns_[-1]}"
+            if len(tail) >= 2 and len(tail) < len(ns_):
+                slope_big = float(np.polyfit(np.log(tail), np.log([by_n[n][col] for n in tail]), 1)[0])
+                fits += f", {slope_big:.2f} over n ≥ 6"
+            fits += "; ns per link: " + ", ".join(f"{by_n[n][col] / n:.1f} (n={n})" for n in ns_)
+            if what == "forward_dynamics":
+                state = "MET (≤ 2)" if slope <= 2 else "MET (≤ 3)" if slope <= 3 else "NOT MET"
+                verdict.append(f"- log-log slope of forward_dynamics time vs n (expected ≤ 2–3; criterion ≤ 3): "
+                               f"{state} — {fits}")
+            else:
+                verdict.append(f"- log-log slope of mass_matrix time vs n (informative; the output is n² per sample): "
+                               f"{fits}")
+    else:
+        verdict.append("- log-log slope vs n: a single n in this run: not assessed")
+
+    text = [
+        "# jointload mass matrix and forward dynamics vs Pinocchio\n",
+        f"Command: `{cmdline}`\n",
+        *[f"- {m}" for m in machine],
+        *[f"- NOTE: {m}" for m in dnotes],
+        "",
+        "ns per sample, best of repeats, float64, one thread, C-ordered (N, n) inputs (absolute angles for "
+        "jointload, relative for Pinocchio); tau = jointload's inverse dynamics of seeded accelerations. "
+        "jl fd 1t: `chain.forward_dynamics(theta, theta_dot, joint_torque=tau, threads=1)`, returning a fresh "
+        "(N, n) theta_ddot; jl M 1t: `chain.mass_matrix(theta, threads=1)`, a fresh (N, n, n) result; "
+        "jl M + fd 1t: the sum of the two; pin aba batched 1t: `pin.abaInParallel(1, pool, q, v, tau, a)` into a "
+        "preallocated a (no allocation, no page faults: the comparison favours Pinocchio); pin aba / crba loop: "
+        "per sample from Python (informative). others' load: share of all CPUs used by other processes during "
+        "that n's timings (should be ~0 %).",
+        "",
+        table,
+        "",
+        "Samples used per tool:",
+        "",
+        "\n".join(counts),
+        "",
+        "Per-call cost of one sample, µs (min over batches; batch shape ()):",
+        "",
+        "\n".join(oh_rows),
+        "",
+        "SPEC §6 targets (new algorithms):",
+        "",
+        *verdict,
+        "",
+    ]
+    report = "\n".join(text)
+    print("\n" + report)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "dynamics.md").write_text(report)
+    print(f"wrote {args.out / 'dynamics.md'}")
+
+    if args.plot:
+        try:
+            import matplotlib
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+            import matplotlib.ticker
+        except ImportError:
+            print("matplotlib not installed: no dynamics plot")
+            return
+        fig, ax = plt.subplots(figsize=(7, 5))
+        for c in cols:
+            pts = [(r["n"], r["res"][c]) for r in rows if c in r["res"]]
+            if pts:
+                ax.plot(*zip(*pts), marker="o", label=c, linestyle=":" if "loop" in c else "-")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("links n")
+        ax.set_ylabel("ns per sample")
+        ax.set_xticks([r["n"] for r in rows])
+        ax.set_xticklabels([str(r["n"]) for r in rows])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.grid(True, which="both", alpha=0.3)
+        ax.set_title(f"Mass matrix and forward dynamics of a planar n-link chain\n{cpu_model()}, "
+                     f"N up to {max(r['N'] for r in rows):,}", fontsize=10)
+        ax.legend(fontsize=8, loc="upper left")
+        fig.tight_layout()
+        fig.savefig(args.out / "dynamics.png", dpi=120)
+        print(f"wrote {args.out / 'dynamics.png'}")
+
+
 def main() -> None:
     args = parse_args()
     cmdline = "python " + " ".join([os.path.relpath(__file__, Path.cwd())] + sys.argv[1:])

@@ -370,6 +370,9 @@ impl Lane for F {
         width: usize,
         value: impl Fn(usize) -> F,
     ) {
+        if width == 0 {
+            return;
+        }
         let rows = &mut b[o0 * per..][..valid * per];
         if valid == LANES {
             let (r0, rest) = rows.split_at_mut(per);
