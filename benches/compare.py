@@ -644,6 +644,9 @@ def dynamics_section(args, jl, pin, aff: Affinity, machine: list[str], notes: li
     if pin is not None and not have_aba:
         dnotes.append("This Pinocchio has no abaInParallel/ModelPool (built without OpenMP?): "
                       "only pin.aba in a Python loop is reported.")
+    # The machine lines of the inverse-dynamics run, without those about that run alone.
+    machine = [m for m in machine if not m.startswith(("Load after the run", "jointload timed with",
+                                                         "jointload has no outputs=", "Rust kernel:"))]
     print("\n# Mass matrix and forward dynamics —", cmdline)
     sys.stdout.flush()
     rows = []
@@ -795,6 +798,7 @@ def dynamics_section(args, jl, pin, aff: Affinity, machine: list[str], notes: li
         gc.collect()
 
     # ---------------- report ----------------
+    machine.append(f"Load after the dynamics run: {cpu_busy():.0%} of all CPUs busy (over 1 s)")
     pin_col = "pin aba batched 1t"
     cols = ["jl fd 1t", "jl M 1t", "jl M + fd 1t", pin_col, "pin aba loop", "pin crba loop"]
     cols = [c for c in cols if any(c in r["res"] for r in rows)]

@@ -9,6 +9,7 @@ __all__ = [
     "Base",
     "Chain",
     "Contact",
+    "ForwardDynamics",
     "InputError",
     "InverseDynamics",
     "JointloadError",
@@ -176,36 +177,49 @@ class Chain:
         out: Mapping[_Output, NDArray[np.float64]] | None = None,
         threads: int | None = None,
     ) -> InverseDynamics: ...
+    def mass_matrix(
+        self,
+        theta: ArrayLike,
+        coordinates: Literal["absolute", "relative"] = "absolute",
+        *,
+        threads: int | None = None,
+    ) -> _Array: ...
+    def moment_arms(self, theta: ArrayLike, *, threads: int | None = None) -> _Array: ...
+    def forward_dynamics(
+        self,
+        theta: ArrayLike,
+        theta_dot: ArrayLike,
+        joint_torque: ArrayLike | None = None,
+        *,
+        muscle_forces: ArrayLike | None = None,
+        contact_forces: ArrayLike | None = None,
+        contact_points: ArrayLike | None = None,
+        contact_point_frame: Literal["link", "world"] = "link",
+        contact_moments: ArrayLike | None = None,
+        base_acceleration: ArrayLike | None = None,
+        threads: int | None = None,
+    ) -> ForwardDynamics: ...
     def __reduce__(self) -> tuple[Any, tuple[str]]: ...
     def __eq__(self, value: object, /) -> bool: ...
 
 @final
 class InverseDynamics:
-    # Each output is None when `outputs=` left it out, and the caller's own array when given
-    # in `out=`. They are typed as arrays, as every call without `outputs=` returns them all.
-    @property
-    def joint_torque(self) -> _Array: ...
-    @property
-    def joint_force(self) -> _Array: ...
-    @property
-    def spanning_muscle_force(self) -> _Array: ...
-    @property
-    def intersegmental_force(self) -> _Array: ...
-    @property
-    def muscle_torque(self) -> _Array: ...
-    @property
-    def residual_torque(self) -> _Array: ...
-    @property
-    def force_residual(self) -> _Array: ...
-    @property
-    def com_acceleration(self) -> _Array: ...
+    # The outputs are served by name from the core's output registry (`__getattr__`); the
+    # test suite checks that this list and `OUTPUTS` name the same outputs. Each is None when
+    # `outputs=` left it out, and the caller's own array when given in `out=`. They are typed
+    # as arrays, as every call without `outputs=` returns them all.
+    joint_torque: _Array
+    joint_force: _Array
+    spanning_muscle_force: _Array
+    intersegmental_force: _Array
+    muscle_torque: _Array
+    residual_torque: _Array
+    force_residual: _Array
+    com_acceleration: _Array
     # None unless computed with contributions=True.
-    @property
-    def joint_torque_contributions(self) -> _Array | None: ...
-    @property
-    def joint_force_contributions(self) -> _Array | None: ...
-    @property
-    def muscle_torque_contributions(self) -> _Array | None: ...
+    joint_torque_contributions: _Array | None
+    joint_force_contributions: _Array | None
+    muscle_torque_contributions: _Array | None
     @property
     def sources(self) -> tuple[str, ...] | None: ...
     @property
@@ -237,3 +251,12 @@ class InverseDynamics:
         on: Literal["distal", "proximal"] | None = None,
         frame_angle: SupportsFloat | None = None,
     ) -> Any: ...
+
+@final
+class ForwardDynamics:
+    @property
+    def theta_ddot(self) -> _Array: ...
+    @property
+    def batch_shape(self) -> tuple[int, ...]: ...
+    @property
+    def n_links(self) -> int: ...

@@ -12,7 +12,7 @@
 //! was found and the first offending index. Sample indices are flat C-order indices into the
 //! batch shape (`numpy.unravel_index(sample, batch_shape)` gives the position).
 
-use jointload::Error;
+use jointload::{Error, Extent};
 use pyo3::exceptions::PyValueError;
 use pyo3::PyErr;
 
@@ -48,11 +48,14 @@ pub fn to_py(err: Error) -> PyErr {
         | Error::UnknownBody { .. }
         | Error::BodyIndexOutOfRange { .. }
         | Error::MuscleOnOneBody { .. }
-        | Error::DuplicateName { .. } => ModelError::new_err(message),
+        | Error::DuplicateName { .. }
+        | Error::SingularMassMatrix { .. } => ModelError::new_err(message),
         Error::Shape { .. } => ShapeError::new_err(message),
-        Error::NegativeTension { .. } | Error::CoincidentAttachments { .. } | Error::InvalidOption { .. } => {
-            InputError::new_err(message)
-        }
+        Error::NegativeTension { .. }
+        | Error::CoincidentAttachments { .. }
+        | Error::InvalidOption { .. }
+        | Error::MissingInput { .. }
+        | Error::UnusedInput { .. } => InputError::new_err(message),
     }
 }
 
@@ -66,7 +69,8 @@ pub fn invalid_option(argument: &str, expected: &str, found: impl std::fmt::Disp
     })
 }
 
-/// A [`ShapeError`] worded like the core's [`Error::Shape`].
-pub fn shape(argument: &str, expected: String, found: String) -> PyErr {
-    to_py(Error::Shape { argument: argument.to_owned(), expected, found })
+/// A [`ShapeError`]: the core's [`Error::Shape`] (`argument` should be `expected`, laid out
+/// as `layout`, and is `found`).
+pub fn shape(argument: &str, expected: Extent, found: Extent, layout: impl Into<String>) -> PyErr {
+    to_py(Error::shape(argument, expected, found, layout))
 }

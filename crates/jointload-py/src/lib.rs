@@ -1,17 +1,24 @@
 //! `jointload._jointload`: the Python extension module of jointload.
 //!
 //! It holds no physics. Each file binds one core module: [`model`] (the chain and its parts),
-//! [`batch`] (batched inverse dynamics and its result), [`error`] (exceptions and the one
-//! exhaustive mapping from [`jointload::Error`]). Arguments are extracted and validated while
+//! [`inputs`] (the per-sample inputs), [`options`] (thread counts, joints, formulations),
+//! [`inverse_dynamics`] (batched inverse dynamics, its contributions and its result),
+//! [`dynamics`] (mass matrix, moment arms, forward dynamics), [`error`] (exceptions and the
+//! one exhaustive mapping from [`jointload::Error`]); [`arrays`] holds the conversions and all
+//! the unsafe buffer code. Arguments are extracted and validated while
 //! attached to the interpreter; the batch runs detached (`Python::detach`) on zero-copy views.
 //! The public Python package `jointload` re-exports these names; `_jointload.pyi` is their
 //! hand-kept stub, checked by `python -m mypy.stubtest jointload._jointload`.
 
 use pyo3::prelude::*;
 
-mod batch;
+mod arrays;
+mod dynamics;
 mod error;
+mod inputs;
+mod inverse_dynamics;
 mod model;
+mod options;
 
 /// Native core of jointload: closed-form joint torques and joint reaction forces of planar
 /// n-link musculoskeletal chains (Biscarini 2021). Use the `jointload` package.
@@ -23,9 +30,10 @@ fn _jointload(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ModelError", py.get_type::<error::ModelError>())?;
     m.add("ShapeError", py.get_type::<error::ShapeError>())?;
     m.add("InputError", py.get_type::<error::InputError>())?;
-    m.add("MAX_THREADS", batch::MAX_THREADS)?;
-    m.add("OUTPUTS", pyo3::types::PyTuple::new(py, batch::OUTPUT_NAMES)?)?;
+    m.add("MAX_THREADS", options::MAX_THREADS)?;
+    m.add("OUTPUTS", pyo3::types::PyTuple::new(py, inverse_dynamics::output_names())?)?;
     model::register(m)?;
-    m.add_class::<batch::PyInverseDynamics>()?;
+    m.add_class::<inverse_dynamics::PyInverseDynamics>()?;
+    m.add_class::<dynamics::PyForwardDynamics>()?;
     Ok(())
 }

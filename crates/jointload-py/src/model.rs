@@ -12,7 +12,6 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyString, PyTuple, PyType};
 
-use crate::batch;
 use crate::error::{invalid_option, to_py, InputError, ModelError};
 
 /// A point `(x, y)`: any iterable of exactly two real numbers.
@@ -760,8 +759,8 @@ impl PyChain {
         outputs: Option<&Bound<'py, PyAny>>,
         out: Option<&Bound<'py, PyAny>>,
         threads: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<batch::PyInverseDynamics> {
-        let args = batch::Arguments {
+    ) -> PyResult<crate::inverse_dynamics::PyInverseDynamics> {
+        let args = crate::inverse_dynamics::Arguments {
             theta,
             theta_dot,
             theta_ddot,
@@ -778,7 +777,103 @@ impl PyChain {
             out,
             threads,
         };
-        batch::inverse_dynamics(py, &self.inner, &args)
+        crate::inverse_dynamics::inverse_dynamics(py, &self.inner, &args)
+    }
+
+    /// The mass matrix of every sample: (..., n, n), symmetric positive definite.
+    ///
+    /// theta: (..., n) absolute link angles (rad), any batch shape. coordinates="absolute"
+    /// (default): the matrix M of the kinetic energy T = 1/2 theta_dot^T M theta_dot in the
+    /// absolute angles; its entries are the theta_ddot coefficients of the generalised forces
+    /// Q_k = tau_k - tau_(k+1) of the joint torques (the paper's Eqs. 17-21), so that the
+    /// equations of motion read M theta_ddot + h = Q. "relative": the same energy in the
+    /// relative joint angles q_k = theta_k - theta_(k-1) (q_1 = theta_1), M_q = T^T M T with
+    /// theta = T q: what Pinocchio's crba returns for the chain of revolute joints. kg m^2.
+    ///
+    /// Raises ModelError when some link has no rotational inertia about its joint (inertia
+    /// 0, centre of mass on the joint and nothing distal, or length 0 with links beyond):
+    /// its mass matrix is singular in every posture. A sample with a NaN or infinite angle
+    /// is NaN. threads as in inverse_dynamics.
+    #[pyo3(signature = (theta, coordinates = "absolute", *, threads = None))]
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        theta: &Bound<'py, PyAny>,
+        coordinates: &str,
+        threads: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Py<numpy::PyArrayDyn<f64>>> {
+        crate::dynamics::mass_matrix(py, &self.inner, theta, coordinates, threads)
+    }
+
+    /// The moment arms of every muscle about every joint: (..., n, M), in m.
+    ///
+    /// R[..., k-1, m] is the counter-clockwise moment about J_k of a unit tension of muscle m
+    /// on the links distal to joint k (the paper's Eq. 22 per unit tension): the muscle torque
+    /// of inverse dynamics is R @ tensions. It equals the virtual-work moment arm -dL_m/da_k
+    /// (L_m the muscle's length, a_k the relative angle of joint k), and is exactly 0.0 where
+    /// m does not span k. theta: (..., n) absolute link angles. Raises InputError when a
+    /// muscle's attachment points coincide in a sample (no line of action). A sample with a
+    /// NaN or infinite angle is NaN.
+    #[pyo3(signature = (theta, *, threads = None))]
+    fn moment_arms<'py>(
+        &self,
+        py: Python<'py>,
+        theta: &Bound<'py, PyAny>,
+        threads: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Py<numpy::PyArrayDyn<f64>>> {
+        crate::dynamics::moment_arms(py, &self.inner, theta, threads)
+    }
+
+    /// The angular accelerations that the loads, muscle tensions and applied joint torques
+    /// produce: a ForwardDynamics result with theta_ddot (..., n), rad/s^2.
+    ///
+    /// theta, theta_dot: (..., n) absolute link angles and angular velocities. joint_torque:
+    /// (..., n) torques of ideal actuators at the joints (tau_k, the counter-clockwise moment
+    /// about J_k on links k..n, as inverse_dynamics' joint_torque), default 0. The muscles act
+    /// through their tensions (muscle_forces); contacts, free moments and the base
+    /// acceleration as in inverse_dynamics. The accelerations returned are those for which
+    /// inverse_dynamics(theta, theta_dot, theta_ddot, same loads).residual_torque equals
+    /// joint_torque; in particular, without muscle forces,
+    /// forward_dynamics(theta, theta_dot, inverse_dynamics(theta, theta_dot, a).joint_torque)
+    /// gives back a. Computed as M theta_ddot = Q - h with the mass matrix M and the
+    /// inverse dynamics at theta_ddot = 0 (distal form), one Cholesky solve per sample.
+    ///
+    /// Raises ModelError for a chain whose mass matrix is singular (see mass_matrix), or for
+    /// the first sample in a posture where it is; ShapeError and InputError as
+    /// inverse_dynamics. A sample with a NaN or infinite input is NaN.
+    #[pyo3(signature = (
+        theta, theta_dot, joint_torque = None, *, muscle_forces = None, contact_forces = None,
+        contact_points = None, contact_point_frame = "link", contact_moments = None, base_acceleration = None,
+        threads = None
+    ))]
+    #[allow(clippy::too_many_arguments)] // The keyword arguments of forward dynamics, one Rust argument each.
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        theta: &Bound<'py, PyAny>,
+        theta_dot: &Bound<'py, PyAny>,
+        joint_torque: Option<&Bound<'py, PyAny>>,
+        muscle_forces: Option<&Bound<'py, PyAny>>,
+        contact_forces: Option<&Bound<'py, PyAny>>,
+        contact_points: Option<&Bound<'py, PyAny>>,
+        contact_point_frame: &str,
+        contact_moments: Option<&Bound<'py, PyAny>>,
+        base_acceleration: Option<&Bound<'py, PyAny>>,
+        threads: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<crate::dynamics::PyForwardDynamics> {
+        let args = crate::dynamics::Arguments {
+            theta,
+            theta_dot,
+            joint_torque,
+            muscle_forces,
+            contact_forces,
+            contact_points,
+            contact_point_frame,
+            contact_moments,
+            base_acceleration,
+            threads,
+        };
+        crate::dynamics::forward_dynamics(py, &self.inner, &args)
     }
 }
 

@@ -2,13 +2,13 @@
 //! inverse dynamics.
 //!
 //! * **Mass matrix** ([`mass_matrix`]): kinematics (û_i and the centre-of-mass offsets
-//!   r_i) → [`stages::mass_matrix::assemble`]. In absolute angles,
+//!   r_i) → [`crate::stages::mass_matrix::assemble`]. In absolute angles,
 //!   $T = \tfrac12\dot\theta^{\mathsf T}M\dot\theta$; in relative joint angles
 //!   ($q_k = \theta_k - \theta_{k-1}$, θ = T q) $M_q = T^{\mathsf T}MT$, which is what a
 //!   recursive-composite-rigid-body algorithm (Pinocchio's `crba`) returns for a chain of
 //!   revolute joints about the plane's normal. O(n²) per sample.
 //! * **Moment arms** ([`moment_arms`]): kinematics (û_i, J_i) →
-//!   [`stages::muscles::lines_of_action`]: $R_{km} = \partial\tau^M_k/\partial T_m$, Eq. (22)
+//!   [`crate::stages::muscles::lines_of_action`]: $R_{km} = \partial\tau^M_k/\partial T_m$, Eq. (22)
 //!   per unit tension, exactly 0 where muscle m does not span joint k.
 //! * **Forward dynamics** ([`forward_dynamics`]): inverse dynamics at θ̈ = 0 (distal form:
 //!   the joint torques it requires, $\tau^0$, and the muscles' torques $\tau^M$), the mass
@@ -27,7 +27,7 @@
 //! ## The linear algebra, and why it is not faer's
 //!
 //! M is factored by Cholesky (M = L Lᵀ) and solved in place, per sample, by
-//! [`stages::mass_matrix::factor_and_solve`], written once over lanes: in the batched path
+//! [`crate::stages::mass_matrix::factor_and_solve`], written once over lanes: in the batched path
 //! four samples are factored at once, one per SIMD lane, with no branches but the pivot
 //! check. Per sample this is n³/6 + O(n²) multiply–adds. A per-sample call of a general
 //! dense library (faer's `Llt`) pays a fixed cost per matrix — a matrix header, a dynamic
@@ -44,7 +44,7 @@
 //! dynamics refuse such a chain with [`Error::SingularMassMatrix`] (a model error) before
 //! computing anything. A chain of point masses can also be singular in particular postures;
 //! forward dynamics reports the first such sample (its pivot falls below
-//! [`PIVOT_TOLERANCE`](stages::mass_matrix::PIVOT_TOLERANCE) of its diagonal entry).
+//! [`PIVOT_TOLERANCE`](crate::stages::mass_matrix::PIVOT_TOLERANCE) of its diagonal entry).
 
 use crate::error::{Error, Extent, Result};
 use crate::inputs::{Inputs, Parallelism, Uses};

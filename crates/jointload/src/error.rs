@@ -209,6 +209,12 @@ pub enum Extent {
     MultipleOf(usize),
     /// This shape (an n-dimensional array).
     Shape(Vec<usize>),
+    /// Any leading (batch) shape followed by this one.
+    Trailing(Vec<usize>),
+    /// A scalar, or this shape.
+    ScalarOrShape(Vec<usize>),
+    /// As many values as a result was computed with (an array changed since).
+    AsComputed(usize),
 }
 
 impl fmt::Display for Extent {
@@ -217,6 +223,11 @@ impl fmt::Display for Extent {
             Extent::Values(k) => write!(f, "{k} values"),
             Extent::MultipleOf(k) => write!(f, "a multiple of {k} values"),
             Extent::Shape(s) => write!(f, "shape {}", fmt_shape(s)),
+            Extent::Trailing(s) => {
+                write!(f, "shape (...{})", s.iter().map(|x| format!(", {x}")).collect::<String>())
+            }
+            Extent::ScalarOrShape(s) => write!(f, "a scalar or shape {}", fmt_shape(s)),
+            Extent::AsComputed(k) => write!(f, "the {k} contiguous values this result was computed with"),
         }
     }
 }

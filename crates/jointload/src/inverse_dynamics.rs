@@ -1,6 +1,6 @@
 //! Inverse dynamics: every stage at the given θ̈.
 //!
-//! kinematics and body loads ([`stages::body_loads::links`]) → contacts → spanning muscles
+//! kinematics and body loads ([`crate::stages::body_loads::links`]) → contacts → spanning muscles
 //! (Eqs. 12, 22) → joint loads (Eqs. 9/10, 23/24), per block of samples, then the requested
 //! outputs of the registry ([`crate::outputs::INVERSE_DYNAMICS`]) written from the staged
 //! per-joint values. The cost is O(n + C + Σ muscle spans) per sample. The batched entry

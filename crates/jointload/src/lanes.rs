@@ -431,6 +431,9 @@ pub struct V<L> {
     pub y: L,
 }
 
+// Named methods rather than operator traits keep the stages' chained expressions in the
+// order they are evaluated, which the bit-identity between lane types relies on.
+#[allow(clippy::should_implement_trait)]
 impl<L: Lane> V<L> {
     /// The zero vector.
     #[inline(always)]

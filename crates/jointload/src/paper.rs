@@ -4,7 +4,7 @@
 //! Biscarini (2021) for one sample, with the printed index ranges and the printed sums in
 //! the printed order: nothing is regrouped, cached or shared between equations, and every
 //! torque costs Θ(n³). That makes it slow and easy to check line by line against the paper;
-//! the tests hold the O(n) engine ([`crate::engine`]) to it, and hold the equations to one
+//! the tests hold the O(n) engine ([`crate::stages`]) to it, and hold the equations to one
 //! another through the identities the paper implies. It is not meant for batches.
 //!
 //! # Index conventions

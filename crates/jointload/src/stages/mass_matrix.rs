@@ -104,7 +104,9 @@ pub fn factor_and_solve<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, s0: usize
         }
         let diag = mm[row_k + k];
         for lane in 0..L::WIDTH {
-            if !(s.get(lane) > PIVOT_TOLERANCE * diag.get(lane)) {
+            // NaN compares false: a NaN pivot is singular too.
+            let positive = s.get(lane) > PIVOT_TOLERANCE * diag.get(lane);
+            if !positive {
                 if err.is_ok() && lane < valid && !bad.get(lane).is_nan() {
                     err = Err(Error::SingularMassMatrix {
                         index: k,

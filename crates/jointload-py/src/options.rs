@@ -1,0 +1,150 @@
+//! The options of the batched calls, parsed and checked: thread counts, joints, formulations,
+//! frames. Each becomes the core's type; what a name means (a joint's name, a link's) is the
+//! core's rule.
+
+use jointload::frames::Side;
+use jointload::{Chain, Formulation, Parallelism, PointFrame};
+use numpy::prelude::*;
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::PyString;
+
+use jointload::error::Extent;
+
+use crate::arrays::{as_f64_array, guard, slice};
+use crate::error::{invalid_option, shape};
+use crate::model::type_name;
+
+/// Largest thread count accepted by `threads` (each count has its own pool of that size).
+pub const MAX_THREADS: usize = 1024;
+
+pub(crate) fn parse_threads(threads: Option<&Bound<'_, PyAny>>) -> PyResult<Parallelism> {
+    let Some(t) = threads else { return Ok(Parallelism::AllCores) };
+    if t.is_none() {
+        return Ok(Parallelism::AllCores);
+    }
+    let expected = || format!("None or an integer in 1..={MAX_THREADS}");
+    // bool is an int subclass in Python; threads=True is almost surely a mistake.
+    if t.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(PyTypeError::new_err(format!("threads: expected None or an int, found {}", type_name(t))));
+    }
+    let k = match t.extract::<i64>() {
+        Ok(k) => k,
+        Err(_) => match t.extract::<f64>() {
+            // An integer too large for i64, or not an integer at all.
+            Ok(_) if t.is_instance_of::<pyo3::types::PyInt>() => return Err(invalid_option("threads", &expected(), t)),
+            _ => return Err(PyTypeError::new_err(format!("threads: expected None or an int, found {}", type_name(t)))),
+        },
+    };
+    match usize::try_from(k) {
+        Ok(1) => Ok(Parallelism::Sequential),
+        Ok(k) if (2..=MAX_THREADS).contains(&k) => Ok(Parallelism::Threads(k)),
+        _ => Err(invalid_option("threads", &expected(), k)),
+    }
+}
+
+/// A joint given as its 1-based number, or as a link's name (link k: joint k, the joint at the
+/// link's proximal end).
+pub(crate) fn joint_number(chain: &Chain, obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<usize> {
+    let n = chain.n_links();
+    let expected = || format!("a joint number in 1..={n} or a link name in {:?} (link k: joint k)", chain.link_names());
+    if let Ok(s) = obj.cast::<PyString>() {
+        let s = s.to_cow()?;
+        return match chain.body_index(&s) {
+            Some(k) if k >= 1 => Ok(k),
+            Some(_) => {
+                Err(invalid_option(argument, &expected(), format!("{s:?} (the base: no joint is proximal to it)")))
+            }
+            None => Err(invalid_option(argument, &expected(), format!("{s:?}"))),
+        };
+    }
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(PyTypeError::new_err(format!(
+            "{argument}: expected a joint number (int) or a link name (str), found {}",
+            type_name(obj)
+        )));
+    }
+    match obj.extract::<i64>() {
+        Ok(k) => usize::try_from(k)
+            .ok()
+            .filter(|k| (1..=n).contains(k))
+            .ok_or_else(|| invalid_option(argument, &expected(), k)),
+        Err(_) => Err(PyTypeError::new_err(format!(
+            "{argument}: expected a joint number (int) or a link name (str), found {}",
+            type_name(obj)
+        ))),
+    }
+}
+
+/// `joints=`: which joints the contribution rows are computed for (Some iff contributions).
+pub(crate) fn parse_joints(
+    chain: &Chain,
+    joints: Option<&Bound<'_, PyAny>>,
+    contributions: bool,
+) -> PyResult<Option<Vec<usize>>> {
+    let given = joints.filter(|j| !j.is_none());
+    if !contributions {
+        return match given {
+            None => Ok(None),
+            Some(j) => Err(invalid_option(
+                "joints",
+                "None unless contributions=True (joints selects the rows of the contribution arrays)",
+                j.repr().map(|r| r.to_string()).unwrap_or_else(|_| type_name(j)),
+            )),
+        };
+    }
+    let Some(obj) = given else { return Ok(Some((1..=chain.n_links()).collect())) };
+    if obj.is_instance_of::<PyString>() || obj.try_iter().is_err() {
+        return Ok(Some(vec![joint_number(chain, obj, "joints")?]));
+    }
+    let mut out = Vec::new();
+    for item in obj.try_iter()? {
+        out.push(joint_number(chain, &item?, "joints")?);
+    }
+    Ok(Some(out))
+}
+
+/// `on=`: the body the joint force is resolved on.
+pub(crate) fn parse_side(on: &str) -> PyResult<Side> {
+    match on {
+        "distal" => Ok(Side::Distal),
+        "proximal" => Ok(Side::Proximal),
+        other => Err(invalid_option("on", "\"distal\" or \"proximal\"", format!("{other:?}"))),
+    }
+}
+
+/// `frame_angle=`: None, a scalar (every joint) or one angle per joint of `joints`.
+pub(crate) fn parse_frame_angle(
+    py: Python<'_>,
+    frame_angle: Option<&Bound<'_, PyAny>>,
+    nj: usize,
+    per: &str,
+) -> PyResult<Option<Vec<f64>>> {
+    let Some(f) = frame_angle.filter(|f| !f.is_none()) else { return Ok(None) };
+    let arr = as_f64_array(py, f, "frame_angle")?;
+    let g = guard(&arr)?;
+    let values = slice(&g)?;
+    match arr.shape() {
+        [] => Ok(Some(vec![values[0]; nj])),
+        [k] if *k == nj => Ok(Some(values.to_vec())),
+        sh => Err(shape("frame_angle", Extent::ScalarOrShape(vec![nj]), Extent::Shape(sh.to_vec()), per)),
+    }
+}
+
+/// `formulation=`.
+pub(crate) fn parse_formulation(s: &str) -> PyResult<Formulation> {
+    match s {
+        "distal" => Ok(Formulation::Distal),
+        "proximal" => Ok(Formulation::Proximal),
+        other => Err(invalid_option("formulation", "\"distal\" or \"proximal\"", format!("{other:?}"))),
+    }
+}
+
+/// `contact_point_frame=`.
+pub(crate) fn parse_point_frame(s: &str) -> PyResult<PointFrame> {
+    match s {
+        "link" => Ok(PointFrame::Link),
+        "world" => Ok(PointFrame::World),
+        other => Err(invalid_option("contact_point_frame", "\"link\" or \"world\"", format!("{other:?}"))),
+    }
+}
