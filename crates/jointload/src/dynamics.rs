@@ -269,7 +269,7 @@ impl BlockKernel for ForwardKernel<'_, '_> {
             None => ws.tau_in[..n].fill(L::zero()),
         }
         // Inverse dynamics at θ̈ = 0: τ⁰ and τ^M.
-        body_loads::links(ws, ch, g, need_j, true);
+        body_loads::links::<L, true>(ws, ch, g, need_j);
         if has_contacts {
             body_loads::contacts(ws, ch, inp, s0, valid, &mut bad);
         }

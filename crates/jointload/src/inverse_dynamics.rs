@@ -108,7 +108,7 @@ impl BlockKernel for Kernel<'_, '_> {
         bad += L::load_rows(&mut ws.th[..n], inp.theta, s0, valid, n, 0);
         bad += L::load_rows(&mut ws.thd[..n], inp.theta_dot, s0, valid, n, 0);
         bad += L::load_rows(&mut ws.thdd[..n], thdd, s0, valid, n, 0);
-        body_loads::links(ws, ch, g, need_j, false);
+        body_loads::links::<L, false>(ws, ch, g, need_j);
         if has_contacts {
             body_loads::contacts(ws, ch, inp, s0, valid, &mut bad);
         }

@@ -39,19 +39,19 @@ pub fn inertial<L: Lane>(mass: f64, inertia: f64, r: V<L>, ac: V<L>, g: V<L>, w1
 
 /// Kinematics and the inertial and weight loads of every body, in one pass over the links:
 /// `u`, `ac`, `d`, `m_own` (the base: its weight only), `j` when `need_j` (positions of the
-/// contact points and muscle attachments), `r` when `keep_r` (the mass matrix). Reads the
+/// contact points and muscle attachments), `r` when `KEEP_R` (the mass matrix). Reads the
 /// block's `th`, `thd` and `thdd`.
 #[inline(always)]
-pub fn links<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, g: V<L>, need_j: bool, keep_r: bool) {
+pub fn links<L: Lane, const KEEP_R: bool>(ws: &mut Workspace<L>, chain: &Chain, g: V<L>, need_j: bool) {
     let n = chain.n_links();
     // Slices of known length, so that indexing by a link needs no check.
-    let (l, m, com, ic) =
-        (&chain.lengths()[1..=n], &chain.masses()[1..=n], &chain.coms()[1..=n], &chain.inertias()[1..=n]);
+    let (l, m, com, ic) = (&chain.lengths()[..=n], &chain.masses()[..=n], &chain.coms()[..=n], &chain.inertias()[..=n]);
     let Workspace { u, j: jv, r: rv, ac, d, m_own, th, thd, thdd, .. } = ws;
-    d[0] = g.scale1(-chain.masses()[0]);
+    d[0] = g.scale1(-m[0]);
     m_own[0] = L::zero();
+    let (l, m, com, ic) = (&l[1..=n], &m[1..=n], &com[1..=n], &ic[1..=n]);
     let (th, thd, thdd) = (&th[..n], &thd[..n], &thdd[..n]);
-    let (u, ac, d, m_own, rv) = (&mut u[1..=n], &mut ac[1..=n], &mut d[1..=n], &mut m_own[1..=n], &mut rv[1..=n]);
+    let (u, ac, d, m_own) = (&mut u[1..=n], &mut ac[1..=n], &mut d[1..=n], &mut m_own[1..=n]);
     directions(th, u);
     let mut j = V::zero();
     let mut aj = V::zero();
@@ -63,8 +63,8 @@ pub fn links<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, g: V<L>, need_j: boo
         let a = com_acceleration(aj, r, w1, w2);
         ac[i] = a;
         (d[i], m_own[i]) = inertial(m[i], ic[i], r, a, g, w1);
-        if keep_r {
-            rv[i] = r;
+        if KEEP_R {
+            rv[i + 1] = r;
         }
         if need_j {
             jv[i + 1] = j;
