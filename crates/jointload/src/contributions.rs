@@ -50,32 +50,27 @@
 //! proximal to the joint (the base's weight everywhere); in the proximal form's joint force,
 //! every source of the links distal to the joint (weights, contacts, θ̈, θ̇²).
 //!
+//! ## Evaluation
+//!
+//! Like inverse dynamics, the contributions run on the shared stages ([`crate::stages`]:
+//! link directions, joint positions, centre-of-mass offsets) one block of
+//! [`LANES`](crate::lanes::LANES) samples at a time, one SIMD lane per sample: the per-source
+//! loads are computed once per block, then each selected joint's row of every source is
+//! staged in lane vectors and written to the block's samples. Each entry costs a few vector
+//! operations for four samples; for large batches the cost is that of writing the outputs.
+//!
 //! The contributions of a joint add up to its total to rounding (the order of the additions
 //! differs from the engine's). A sample with a NaN or an infinity among its inputs has NaN in
 //! every entry.
 
-use nalgebra::Vector2;
-
 use crate::error::{Error, Result};
 use crate::inputs::{Formulation, Inputs, Options, PointFrame};
-use crate::lanes::{Lane, F, LANES};
+use crate::lanes::{Isa, Lane, F, V};
 use crate::model::Chain;
 use crate::outputs::{Buffers, Dims, Output, CONTRIBUTIONS};
+use crate::stages::kinematics::offset;
 use crate::stages::muscles::{coincident, COINCIDENT_TOLERANCE};
-
-type V2 = Vector2<f64>;
-
-/// `(a × b) · k̂`.
-#[inline(always)]
-fn cross(a: V2, b: V2) -> f64 {
-    a.x * b.y - a.y * b.x
-}
-
-/// `k̂ × a`.
-#[inline(always)]
-fn perp(a: V2) -> V2 {
-    V2::new(-a.y, a.x)
-}
+use crate::stages::{body_loads, gather, world, Workspace};
 
 /// One source of joint load.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -208,7 +203,7 @@ pub fn contributions(
     Ok(Contributions { n_samples: big_n, joints, sources: srcs, joint_torque: tq, joint_force: fc, muscle_torque: mt })
 }
 
-/// Samples per work item on several threads.
+/// Samples per work item on several threads (a multiple of the SIMD block).
 const CHUNK: usize = 256;
 
 /// The dimensions of the contribution outputs for `joints` selected joints.
@@ -228,87 +223,116 @@ pub fn contributions_into(
     let joints = select_joints(chain, joints)?;
     let dims = dims(chain, joints.len());
     out.check(big_n, &dims, &CONTRIBUTIONS, "the contributions")?;
-    let k = Kernel {
-        chain,
-        inputs: *inputs,
-        formulation: options.formulation,
-        joints: &joints,
-        ns: dims.sources,
-        nm: dims.muscles,
-    };
-    let per = CONTRIBUTIONS.map(|o| o.per_sample(&dims));
-    let sample = match k.formulation {
-        Formulation::Distal => Kernel::sample::<true>,
-        Formulation::Proximal => Kernel::sample::<false>,
-    };
+    let n = chain.n_links();
+    let mut mu = vec![0.0; n + 2];
+    for p in (1..=n).rev() {
+        mu[p] = mu[p + 1] + chain.masses()[p];
+    }
+    let kernel = Kernel { chain, inputs: *inputs, formulation: options.formulation, joints: &joints, dims, mu };
+    let isa = Isa::detect();
     crate::par::run(
         big_n,
         CHUNK,
         options.parallelism,
         &dims,
         out,
-        || Scratch::new(chain),
-        |sc, start, end, mut o| {
-            let [mut a, mut b, mut m] = CONTRIBUTIONS.map(|c| o.take(c));
-            let mut first = Ok(());
-            for s in start..end {
-                let i = s - start;
-                let r = sample(
-                    &k,
-                    sc,
-                    s,
-                    a.as_deref_mut().map(|x| &mut x[i * per[0]..(i + 1) * per[0]]),
-                    b.as_deref_mut().map(|x| &mut x[i * per[1]..(i + 1) * per[1]]),
-                    m.as_deref_mut().map(|x| &mut x[i * per[2]..(i + 1) * per[2]]),
-                );
-                if first.is_ok() {
-                    first = r;
-                }
-            }
-            first
-        },
+        || Scratch::new(chain, dims.sources),
+        |sc, a, b, o| sc.run(&kernel, isa, a, b, o),
     )
 }
 
-struct Scratch {
-    u: Vec<V2>,
-    j: Vec<V2>,
-    r: Vec<V2>,
+/// Per-worker scratch of a block of samples: the stages' workspace, and per block the loads of
+/// every source and the staged rows of one joint.
+struct Lanes<L> {
+    ws: Workspace<L>,
     /// c[p] = Σ_{j ≥ p} m_j C_j (world).
-    mc: Vec<V2>,
-    /// Suffix masses μ_p = Σ_{j ≥ p} m_j, p = 1..=n+1.
-    mu: Vec<f64>,
+    mc: Vec<V<L>>,
     /// Per-muscle distal force and distal attachment point.
-    mf: Vec<(V2, V2)>,
-    /// Per-contact force, own moment about J_b.
-    cf: Vec<(V2, f64)>,
+    mf: Vec<(V<L>, V<L>)>,
+    /// Per-contact load D = −R and own moment about J_b.
+    cf: Vec<(V<L>, L)>,
     /// Per link i (index i): the single-body load (D, M) of its weight, of its θ̈_i term and of
     /// its θ̇_i² term, and the uniform accelerations of the θ̈_i and θ̇_i² terms on the bodies
     /// distal to it.
-    weight: Vec<(V2, f64)>,
-    acc: Vec<(V2, f64, V2)>,
-    vel: Vec<(V2, V2)>,
+    weight: Vec<(V<L>, L)>,
+    acc: Vec<(V<L>, L, V<L>)>,
+    vel: Vec<(V<L>, V<L>)>,
+    /// One joint's row of every source, staged before it is written to the block's samples.
+    tau: Vec<L>,
+    phi: Vec<V<L>>,
 }
 
-impl Scratch {
-    fn new(chain: &Chain) -> Self {
+impl<L: Lane> Lanes<L> {
+    fn new(chain: &Chain, ns: usize) -> Self {
         let n = chain.n_links();
-        let mut mu = vec![0.0; n + 2];
-        for p in (1..=n).rev() {
-            mu[p] = mu[p + 1] + chain.masses()[p];
+        Lanes {
+            ws: Workspace::new(chain),
+            mc: vec![V::zero(); n + 2],
+            mf: vec![(V::zero(), V::zero()); chain.n_muscles()],
+            cf: vec![(V::zero(), L::zero()); chain.n_contacts()],
+            weight: vec![(V::zero(), L::zero()); n + 1],
+            acc: vec![(V::zero(), L::zero(), V::zero()); n + 1],
+            vel: vec![(V::zero(), V::zero()); n + 1],
+            tau: vec![L::zero(); ns],
+            phi: vec![V::zero(); ns],
         }
-        Scratch {
-            u: vec![V2::zeros(); n + 2],
-            j: vec![V2::zeros(); n + 2],
-            r: vec![V2::zeros(); n + 2],
-            mc: vec![V2::zeros(); n + 2],
-            mu,
-            mf: vec![(V2::zeros(), V2::zeros()); chain.n_muscles()],
-            cf: vec![(V2::zeros(), 0.0); chain.n_contacts()],
-            weight: vec![(V2::zeros(), 0.0); n + 1],
-            acc: vec![(V2::zeros(), 0.0, V2::zeros()); n + 1],
-            vel: vec![(V2::zeros(), V2::zeros()); n + 1],
+    }
+}
+
+/// The vectorised scratch (blocks of [`LANES`] samples).
+type Scratch = Lanes<F>;
+
+impl Scratch {
+    /// Samples `start..end` into `out`, with the instruction set `isa`.
+    fn run(&mut self, k: &Kernel<'_>, isa: Isa, start: usize, end: usize, out: Buffers<'_>) -> Result<()> {
+        match isa.supported_or_baseline() {
+            // SAFETY: the CPU was detected to support the instruction set.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { self.run_avx512(k, start, end, out) },
+            // SAFETY: as above.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { self.run_avx2(k, start, end, out) },
+            _ => self.run_lanes(k, start, end, out),
         }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn run_avx512(&mut self, k: &Kernel<'_>, start: usize, end: usize, out: Buffers<'_>) -> Result<()> {
+        self.run_lanes(k, start, end, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn run_avx2(&mut self, k: &Kernel<'_>, start: usize, end: usize, out: Buffers<'_>) -> Result<()> {
+        self.run_lanes(k, start, end, out)
+    }
+}
+
+impl<L: Lane> Lanes<L> {
+    #[inline(always)]
+    fn run_lanes(&mut self, k: &Kernel<'_>, start: usize, end: usize, mut out: Buffers<'_>) -> Result<()> {
+        let mut first = None;
+        let mut s0 = start;
+        while s0 < end {
+            let valid = L::WIDTH.min(end - s0);
+            let r = match k.formulation {
+                Formulation::Distal => k.block::<L, true>(self, s0, valid, s0 - start, &mut out),
+                Formulation::Proximal => k.block::<L, false>(self, s0, valid, s0 - start, &mut out),
+            };
+            if let (Err(e), None) = (r, &first) {
+                first = Some(e);
+            }
+            if self.ws.bad.any_nan() {
+                for lane in 0..valid {
+                    if self.ws.bad.get(lane).is_nan() {
+                        out.fill_nan(s0 - start + lane, &k.dims);
+                    }
+                }
+            }
+            s0 += L::WIDTH;
+        }
+        first.map_or(Ok(()), Err)
     }
 }
 
@@ -317,206 +341,207 @@ struct Kernel<'a> {
     inputs: Inputs<'a>,
     formulation: Formulation,
     joints: &'a [usize],
-    ns: usize,
-    nm: usize,
+    dims: Dims,
+    /// Suffix masses μ_p = Σ_{j ≥ p} m_j, p = 1..=n+1.
+    mu: Vec<f64>,
 }
 
 impl Kernel<'_> {
     /// A single-body load (D, M) on body b at joint k: (τ, Φ).
     #[inline(always)]
-    fn single<const DISTAL: bool>(&self, sc: &Scratch, k: usize, b: usize, d: V2, m: f64) -> (f64, V2) {
+    fn single<L: Lane, const DISTAL: bool>(&self, j: &[V<L>], k: usize, b: usize, d: V<L>, m: L) -> (L, V<L>) {
         let n = self.chain.n_links();
         if DISTAL {
             if k <= b {
-                (m + cross(sc.j[b] - sc.j[k], d), -d)
+                (m + j[b].sub(j[k]).cross(d), d.neg())
             } else {
-                (0.0, V2::zeros())
+                (L::zero(), V::zero())
             }
         } else {
-            let own = if k <= b { m } else { 0.0 };
-            let tau = own - cross(sc.j[n] - sc.j[k.max(b)], d);
-            (tau, if b < k { d } else { V2::zeros() })
+            let own = if k <= b { m } else { L::zero() };
+            let tau = own - j[n].sub(j[k.max(b)]).cross(d);
+            (tau, if b < k { d } else { V::zero() })
         }
     }
 
     /// A uniform acceleration A of bodies q..=n at joint k: (τ, Φ).
     #[inline(always)]
-    fn uniform<const DISTAL: bool>(&self, sc: &Scratch, k: usize, q: usize, a: V2) -> (f64, V2) {
+    fn uniform<L: Lane, const DISTAL: bool>(&self, j: &[V<L>], mc: &[V<L>], k: usize, q: usize, a: V<L>) -> (L, V<L>) {
         let n = self.chain.n_links();
+        let mu = &self.mu;
         if q > n {
-            return (0.0, V2::zeros());
+            return (L::zero(), V::zero());
         }
         let p = k.max(q);
-        let tau_d = cross(sc.mc[p] - sc.j[k] * sc.mu[p], a);
+        let tau_d = mc[p].sub(j[k].scale1(mu[p])).cross(a);
         if DISTAL {
-            (tau_d, -a * sc.mu[p])
+            (tau_d, a.neg().scale1(mu[p]))
         } else {
-            let phi = if k > q { a * (sc.mu[q] - sc.mu[k]) } else { V2::zeros() };
-            (tau_d - cross(sc.j[n] - sc.j[k], a * sc.mu[q]), phi)
+            let phi = if k > q { a.scale1(mu[q] - mu[k]) } else { V::zero() };
+            (tau_d - j[n].sub(j[k]).cross(a.scale1(mu[q])), phi)
         }
     }
 
+    /// The loads of every source for the block, then each selected joint's row of every
+    /// source, staged and written to the block's samples.
     // Loops over body numbers read like the paper's sums.
     #[allow(clippy::needless_range_loop)]
-    fn sample<const DISTAL: bool>(
+    #[inline(always)]
+    fn block<L: Lane, const DISTAL: bool>(
         &self,
-        sc: &mut Scratch,
-        s: usize,
-        tq: Option<&mut [f64]>,
-        fc: Option<&mut [f64]>,
-        mt: Option<&mut [f64]>,
+        sc: &mut Lanes<L>,
+        s0: usize,
+        valid: usize,
+        o0: usize,
+        out: &mut Buffers<'_>,
     ) -> Result<()> {
         let ch = self.chain;
         let inp = &self.inputs;
         let n = ch.n_links();
         let (l, mass, com, ic) = (ch.lengths(), ch.masses(), ch.coms(), ch.inertias());
-        let g = V2::new(ch.gravity()[0], ch.gravity()[1]);
-        let th = &inp.theta[s * n..(s + 1) * n];
-        let thd = &inp.theta_dot[s * n..(s + 1) * n];
-        let thdd = &inp.theta_ddot.unwrap_or_default()[s * n..(s + 1) * n];
-        // The vectorised kernel's sine and cosine, so that positions (and the contributions
-        // built on them) match the totals to the bit; four links at a time, one per lane.
-        for (i0, group) in th.chunks(LANES).enumerate() {
-            let mut lanes = F::zero();
-            lanes.0[..group.len()].copy_from_slice(group);
-            let (sn, cs) = lanes.sin_cos();
-            for lane in 0..group.len() {
-                sc.u[1 + i0 * LANES + lane] = V2::new(cs.0[lane], sn.0[lane]);
+        let g = V::<L>::splat(ch.gravity());
+        let mut bad = L::zero();
+        {
+            let ws = &mut sc.ws;
+            bad += L::load_rows(&mut ws.th[..n], inp.theta, s0, valid, n, 0);
+            bad += L::load_rows(&mut ws.thd[..n], inp.theta_dot, s0, valid, n, 0);
+            bad += L::load_rows(&mut ws.thdd[..n], inp.theta_ddot.unwrap_or_default(), s0, valid, n, 0);
+            body_loads::positions(ws, ch);
+            for i in 1..=n {
+                ws.r[i] = offset(ws.u[i], com[i]);
             }
         }
-        let mut j = V2::zeros();
-        for i in 1..=n {
-            let u = sc.u[i];
-            sc.j[i] = j;
-            sc.r[i] = u * com[i][0] + perp(u) * com[i][1];
-            j += u * l[i];
-        }
-        sc.j[n + 1] = j;
-        sc.mc[n + 1] = V2::zeros();
+        let ws = &sc.ws;
+        let (u, j, r) = (&ws.u, &ws.j, &ws.r);
+        sc.mc[n + 1] = V::zero();
         for p in (1..=n).rev() {
-            sc.mc[p] = sc.mc[p + 1] + (sc.j[p] + sc.r[p]) * mass[p];
+            sc.mc[p] = sc.mc[p + 1].add(j[p].add(r[p]).scale1(mass[p]));
         }
-        let world = |sc: &Scratch, b: usize, p: [f64; 2]| -> V2 {
-            let p = V2::new(p[0], p[1]);
-            if b == 0 {
-                p
-            } else {
-                sc.j[b] + sc.u[b] * p.x + perp(sc.u[b]) * p.y
-            }
-        };
         let nc = ch.n_contacts();
         for c in 0..nc {
             let b = ch.contact_bodies()[c];
-            let r = inp.contact_forces.map_or(V2::zeros(), |f| V2::new(f[2 * (s * nc + c)], f[2 * (s * nc + c) + 1]));
-            let free = inp.contact_moments.map_or(0.0, |m| m[s * nc + c]);
+            let f = match inp.contact_forces {
+                Some(f) => V {
+                    x: gather(&mut bad, f, s0, valid, 2 * nc, 2 * c),
+                    y: gather(&mut bad, f, s0, valid, 2 * nc, 2 * c + 1),
+                },
+                None => V::zero(),
+            };
+            let free = inp.contact_moments.map_or(L::zero(), |m| gather(&mut bad, m, s0, valid, nc, c));
             let p = match inp.contact_points {
                 Some(p) => {
-                    let q = [p[2 * (s * nc + c)], p[2 * (s * nc + c) + 1]];
+                    let q = V {
+                        x: gather(&mut bad, p, s0, valid, 2 * nc, 2 * c),
+                        y: gather(&mut bad, p, s0, valid, 2 * nc, 2 * c + 1),
+                    };
                     match inp.contact_point_frame {
-                        PointFrame::Link => world(sc, b, q),
-                        PointFrame::World => V2::new(q[0], q[1]),
+                        PointFrame::Link => world(u, j, b, q),
+                        PointFrame::World => q,
                     }
                 }
-                None => world(sc, b, ch.contact_points()[c]),
+                None => world(u, j, b, V::splat(ch.contact_points()[c])),
             };
-            sc.cf[c] = (-r, -(cross(p - sc.j[b], r) + free));
+            sc.cf[c] = (f.neg(), -(p.sub(j[b]).cross(f) + free));
         }
         let mut err = Ok(());
-        let nm = self.nm;
+        let nm = ch.n_muscles();
         for (mi, m) in ch.muscles().iter().enumerate() {
-            let t = inp.muscle_forces.map_or(0.0, |t| t[s * nm + mi]);
-            let pd = world(sc, m.distal, m.distal_point);
-            if t == 0.0 {
-                sc.mf[mi] = (V2::zeros(), pd);
-                continue;
+            let t = inp.muscle_forces.map_or(L::zero(), |t| gather(&mut bad, t, s0, valid, nm, mi));
+            let pd = world(u, j, m.distal, V::splat(m.distal_point));
+            let d = world(u, j, m.proximal, V::splat(m.proximal_point)).sub(pd);
+            let len = (d.x * d.x + d.y * d.y).sqrt();
+            let mut f = d.scale(t / len);
+            for lane in 0..L::WIDTH {
+                // No tension: no force (an exact zero); coincident attachments: reported, and
+                // no force where the line of action is undefined.
+                if t.get(lane) == 0.0 || len.get(lane) <= COINCIDENT_TOLERANCE {
+                    if t.get(lane) != 0.0 && err.is_ok() && lane < valid {
+                        err = Err(coincident(ch, s0 + lane, mi, len.get(lane)));
+                    }
+                    f.x.set(lane, 0.0);
+                    f.y.set(lane, 0.0);
+                }
             }
-            let d = world(sc, m.proximal, m.proximal_point) - pd;
-            let len = d.norm();
-            if len <= COINCIDENT_TOLERANCE && err.is_ok() {
-                err = Err(coincident(ch, s, mi, len));
-            }
-            sc.mf[mi] = (d * (t / len), pd);
+            sc.mf[mi] = (f, pd);
         }
-        let a_base = inp.base_acceleration.map_or(V2::zeros(), |a| V2::new(a[2 * s], a[2 * s + 1]));
-        // The per-link loads, once per sample (every joint's entries are built from them).
+        let a_base = match inp.base_acceleration {
+            Some(a) => V { x: gather(&mut bad, a, s0, valid, 2, 0), y: gather(&mut bad, a, s0, valid, 2, 1) },
+            None => V::zero(),
+        };
+        // The per-link loads, once per block (every joint's entries are built from them).
         for i in 1..=n {
-            let d = -g * mass[i];
-            sc.weight[i] = (d, cross(sc.r[i], d));
-            let w1 = thdd[i - 1];
-            let d = perp(sc.r[i]) * (mass[i] * w1);
-            sc.acc[i] = (d, ic[i] * w1 + cross(sc.r[i], d), perp(sc.u[i]) * (w1 * l[i]));
-            let w2 = thd[i - 1] * thd[i - 1];
+            let d = g.neg().scale1(mass[i]);
+            sc.weight[i] = (d, r[i].cross(d));
+            let w1 = ws.thdd[i - 1];
+            let d = r[i].perp().scale(w1 * mass[i]);
+            sc.acc[i] = (d, w1 * ic[i] + r[i].cross(d), u[i].perp().scale(w1 * l[i]));
+            let w2 = ws.thd[i - 1] * ws.thd[i - 1];
             // The own-link centripetal force passes through J_i: no own moment.
-            sc.vel[i] = (-sc.r[i] * (mass[i] * w2), -sc.u[i] * (w2 * l[i]));
+            sc.vel[i] = (r[i].neg().scale(w2 * mass[i]), u[i].neg().scale(w2 * l[i]));
         }
+        sc.ws.bad = bad;
 
-        let ns = self.ns;
-        let mut tq = tq;
-        let mut fc = fc;
-        let mut mt = mt;
+        let ns = self.dims.sources;
+        let (per_t, per_f, per_m) = (self.joints.len() * ns, 2 * self.joints.len() * ns, self.joints.len() * nm);
+        let Lanes { ws, mc, mf, cf, weight, acc, vel, tau, phi } = sc;
+        let j = &ws.j;
         for (jj, &k) in self.joints.iter().enumerate() {
-            // This joint's rows: S torques and S 2-vectors, written in order.
-            let mut trow = tq.as_deref_mut().map(|t| &mut t[jj * ns..(jj + 1) * ns]);
-            let mut frow = fc.as_deref_mut().map(|f| &mut f[2 * jj * ns..2 * (jj + 1) * ns]);
-            let mut put = |si: usize, tau: f64, phi: V2| {
-                if let Some(t) = trow.as_deref_mut() {
-                    t[si] = tau;
-                }
-                if let Some(f) = frow.as_deref_mut() {
-                    f[2 * si] = phi.x;
-                    f[2 * si + 1] = phi.y;
-                }
-            };
+            let (tau, phi) = (&mut tau[..ns], &mut phi[..ns]);
             let mut si = 0;
-            // gravity:<base>, gravity:<link i>
-            let (t0, f0) = self.single::<DISTAL>(sc, k, 0, -g * mass[0], 0.0);
-            put(si, t0, f0);
-            si += 1;
-            for i in 1..=n {
-                let (d, m) = sc.weight[i];
-                let (t, f) = self.single::<DISTAL>(sc, k, i, d, m);
-                put(si, t, f);
+            let mut put = |t: L, f: V<L>| {
+                tau[si] = t;
+                phi[si] = f;
                 si += 1;
+            };
+            // gravity:<base>, gravity:<link i>
+            let (t0, f0) = self.single::<L, DISTAL>(j, k, 0, g.neg().scale1(mass[0]), L::zero());
+            put(t0, f0);
+            for i in 1..=n {
+                let (d, m) = weight[i];
+                let (t, f) = self.single::<L, DISTAL>(j, k, i, d, m);
+                put(t, f);
             }
             for c in 0..nc {
-                let (d, m) = sc.cf[c];
-                let (t, f) = self.single::<DISTAL>(sc, k, ch.contact_bodies()[c], d, m);
-                put(si, t, f);
-                si += 1;
+                let (d, m) = cf[c];
+                let (t, f) = self.single::<L, DISTAL>(j, k, ch.contact_bodies()[c], d, m);
+                put(t, f);
             }
             for (mi, m) in ch.muscles().iter().enumerate() {
-                let f = if m.spans(k) { sc.mf[mi].0 } else { V2::zeros() };
-                put(si, 0.0, f);
-                si += 1;
+                let f = if m.spans(k) { mf[mi].0 } else { V::zero() };
+                put(L::zero(), f);
             }
             for i in 1..=n {
-                let (d, m, a) = sc.acc[i];
-                let (t1, f1) = self.single::<DISTAL>(sc, k, i, d, m);
-                let (t2, f2) = self.uniform::<DISTAL>(sc, k, i + 1, a);
-                put(si, t1 + t2, f1 + f2);
-                si += 1;
+                let (d, m, a) = acc[i];
+                let (t1, f1) = self.single::<L, DISTAL>(j, k, i, d, m);
+                let (t2, f2) = self.uniform::<L, DISTAL>(j, mc, k, i + 1, a);
+                put(t1 + t2, f1.add(f2));
             }
             for i in 1..=n {
-                let (d, a) = sc.vel[i];
-                let (t1, f1) = self.single::<DISTAL>(sc, k, i, d, 0.0);
-                let (t2, f2) = self.uniform::<DISTAL>(sc, k, i + 1, a);
-                put(si, t1 + t2, f1 + f2);
-                si += 1;
+                let (d, a) = vel[i];
+                let (t1, f1) = self.single::<L, DISTAL>(j, k, i, d, L::zero());
+                let (t2, f2) = self.uniform::<L, DISTAL>(j, mc, k, i + 1, a);
+                put(t1 + t2, f1.add(f2));
             }
-            let (t1, f1) = self.single::<DISTAL>(sc, k, 0, a_base * mass[0], 0.0);
-            let (t2, f2) = self.uniform::<DISTAL>(sc, k, 1, a_base);
-            put(si, t1 + t2, f1 + f2);
-            debug_assert_eq!(si + 1, ns);
-            if let Some(t) = mt.as_deref_mut() {
-                for (mi, m) in ch.muscles().iter().enumerate() {
-                    t[jj * nm + mi] = if m.spans(k) { cross(sc.mf[mi].1 - sc.j[k], sc.mf[mi].0) } else { 0.0 };
-                }
+            let (t1, f1) = self.single::<L, DISTAL>(j, k, 0, a_base.scale1(mass[0]), L::zero());
+            let (t2, f2) = self.uniform::<L, DISTAL>(j, mc, k, 1, a_base);
+            put(t1 + t2, f1.add(f2));
+            debug_assert_eq!(si, ns);
+            if let Some(b) = out.get_mut(Output::JointTorqueContributions) {
+                L::store_part(b, o0, valid, per_t, jj * ns, ns, |s| tau[s]);
             }
-        }
-        // A sample with a non-finite input is NaN everywhere, structural zeros included.
-        if !inp.sample_is_finite(ch, s) {
-            for b in [tq, fc, mt].into_iter().flatten() {
-                b.fill(f64::NAN);
+            if let Some(b) = out.get_mut(Output::JointForceContributions) {
+                L::store_part2(b, o0, valid, per_f, 2 * jj * ns, ns, |s| phi[s]);
+            }
+            if let Some(b) = out.get_mut(Output::MuscleTorqueContributions) {
+                let row = |mi: usize| {
+                    let m = &ch.muscles()[mi];
+                    if m.spans(k) {
+                        mf[mi].1.sub(j[k]).cross(mf[mi].0)
+                    } else {
+                        L::zero()
+                    }
+                };
+                L::store_part(b, o0, valid, per_m, jj * nm, nm, row);
             }
         }
         err

@@ -158,29 +158,6 @@ impl<'a> Inputs<'a> {
         Ok(self.theta.len() / n)
     }
 
-    /// Whether every input value of sample `s` is finite (shapes must have been validated).
-    ///
-    /// A sample with a NaN or an infinity among its inputs gets NaN in every output: the
-    /// kernels compute it as usual and then overwrite its outputs, so a non-finite value
-    /// never leaks into other samples and never shows up as a misleading ±∞ or a finite
-    /// component next to a NaN one.
-    #[inline]
-    pub(crate) fn sample_is_finite(&self, chain: &Chain, s: usize) -> bool {
-        let n = chain.n_links();
-        let (m, c) = (chain.n_muscles(), chain.n_contacts());
-        let row = |v: &[f64], per: usize| v[s * per..(s + 1) * per].iter().all(|x| x.is_finite());
-        let opt = |v: Option<&[f64]>, per: usize| v.is_none_or(|v| row(v, per));
-        row(self.theta, n)
-            && row(self.theta_dot, n)
-            && opt(self.theta_ddot, n)
-            && opt(self.joint_torque, n)
-            && opt(self.muscle_forces, m)
-            && opt(self.contact_forces, 2 * c)
-            && opt(self.contact_points, 2 * c)
-            && opt(self.contact_moments, c)
-            && opt(self.base_acceleration, 2)
-    }
-
     /// Check every shape against the chain, the inputs against what `uses` says the
     /// algorithm takes, and every tension's sign; return `N`.
     pub fn validate_for(&self, chain: &Chain, uses: &Uses) -> Result<usize> {
