@@ -48,7 +48,9 @@ batches); the others are None.
 """
 
 from jointload._jointload import (
+    CONTRIBUTION_OUTPUTS,
     MAX_THREADS,
+    OUTPUT_SPECS,
     OUTPUTS,
     Base,
     Chain,
@@ -67,7 +69,9 @@ from jointload._jointload import (
 from jointload.plot import plot_contributions
 
 __all__ = [
+    "CONTRIBUTION_OUTPUTS",
     "MAX_THREADS",
+    "OUTPUT_SPECS",
     "OUTPUTS",
     "Base",
     "Chain",

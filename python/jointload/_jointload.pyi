@@ -18,6 +18,8 @@ __all__ = [
     "ModelError",
     "Muscle",
     "OUTPUTS",
+    "OUTPUT_SPECS",
+    "CONTRIBUTION_OUTPUTS",
     "ShapeError",
     "__version__",
     "polar",
@@ -25,8 +27,12 @@ __all__ = [
 
 __version__: str
 MAX_THREADS: int
-# The names accepted by `Chain.inverse_dynamics(outputs=...)`, in SPEC order.
+# The names accepted by `Chain.inverse_dynamics(outputs=...)`, in the registry's order.
 OUTPUTS: tuple[str, ...]
+# The per-source outputs of `Chain.inverse_dynamics(contributions=True)`.
+CONTRIBUTION_OUTPUTS: tuple[str, ...]
+# The core's output registry: name -> (per-sample axes, unit, description).
+OUTPUT_SPECS: dict[str, tuple[tuple[str, ...], str, str]]
 
 class JointloadError(ValueError):
     """Base class of every jointload error; a subclass of ValueError."""

@@ -32,6 +32,17 @@ fn _jointload(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InputError", py.get_type::<error::InputError>())?;
     m.add("MAX_THREADS", options::MAX_THREADS)?;
     m.add("OUTPUTS", pyo3::types::PyTuple::new(py, inverse_dynamics::output_names())?)?;
+    m.add(
+        "CONTRIBUTION_OUTPUTS",
+        pyo3::types::PyTuple::new(py, jointload::outputs::CONTRIBUTIONS.iter().map(|o| o.name()))?,
+    )?;
+    // The core's output registry: name -> (per-sample axes, unit, description).
+    let specs = pyo3::types::PyDict::new(py);
+    for spec in jointload::outputs::REGISTRY {
+        let axes: Vec<&str> = spec.axes.iter().map(|a| a.name()).collect();
+        specs.set_item(spec.name, (pyo3::types::PyTuple::new(py, axes)?, spec.unit, spec.doc))?;
+    }
+    m.add("OUTPUT_SPECS", specs)?;
     model::register(m)?;
     m.add_class::<inverse_dynamics::PyInverseDynamics>()?;
     m.add_class::<dynamics::PyForwardDynamics>()?;

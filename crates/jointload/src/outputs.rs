@@ -31,6 +31,20 @@ pub enum Axis {
     Xy,
 }
 
+impl Axis {
+    /// Its name, as labelled arrays name their dimensions: `link`, `joint`, `muscle`, …
+    pub fn name(self) -> &'static str {
+        match self {
+            Axis::Link => "link",
+            Axis::Joint => "joint",
+            Axis::SelectedJoint => "joint",
+            Axis::Muscle => "muscle",
+            Axis::Source => "source",
+            Axis::Xy => "xy",
+        }
+    }
+}
+
 /// The sizes the axes take for one call.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Dims {

@@ -1,0 +1,132 @@
+//! Criterion benchmarks of the mass matrix and forward dynamics, and of the factorisation
+//! behind forward dynamics: the lane-wise Cholesky of the kernel (four samples at once, one
+//! per SIMD lane) against faer's dense Cholesky called once per sample on the same matrices.
+//!
+//! `cargo bench --bench dynamics`; throughput is in samples. Inputs are built outside the
+//! timed loops; the faer path reuses one matrix, one right-hand side and one scratch buffer
+//! (no allocation per sample).
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::{factor, solve};
+use faer::{Conj, Mat, Par};
+use jointload::dynamics::{forward_dynamics_into, mass_matrix, mass_matrix_into, Coordinates};
+use jointload::lanes::{Lane, F, LANES};
+use jointload::stages::{mass_matrix::factor_and_solve, Workspace};
+use jointload::{Inputs, Parallelism};
+use jointload_suite::seeded_case;
+
+const SAMPLES: usize = 4096;
+
+fn sizes() -> Vec<usize> {
+    vec![3, 6, 12, 24, 48]
+}
+
+/// The whole algorithms, one thread.
+fn algorithms(c: &mut Criterion) {
+    let mut g = c.benchmark_group("dynamics");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(SAMPLES as u64));
+    for n in sizes() {
+        let case = seeded_case(n, SAMPLES, false, 42);
+        let mut a = vec![0.0; SAMPLES * n];
+        let mut m = vec![0.0; SAMPLES * n * n];
+        g.bench_function(BenchmarkId::new("forward_dynamics", n), |b| {
+            let inputs = Inputs::state(&case.theta, &case.theta_dot);
+            b.iter(|| forward_dynamics_into(&case.chain, &inputs, Parallelism::Sequential, &mut a).unwrap())
+        });
+        g.bench_function(BenchmarkId::new("mass_matrix", n), |b| {
+            b.iter(|| {
+                mass_matrix_into(&case.chain, &case.theta, Coordinates::Absolute, Parallelism::Sequential, &mut m)
+                    .unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+/// Cholesky factorisation and solve of the same mass matrices: lane-wise against faer.
+fn cholesky(c: &mut Criterion) {
+    let mut g = c.benchmark_group("cholesky");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(SAMPLES as u64));
+    for n in sizes() {
+        let case = seeded_case(n, SAMPLES, false, 42);
+        let ms = mass_matrix(&case.chain, &case.theta, Coordinates::Absolute, Parallelism::Sequential).unwrap();
+        let rhs: Vec<f64> = (0..SAMPLES * n).map(|i| (i as f64 * 0.37).sin()).collect();
+        // The matrices in lane layout: per block, entry e of lane l = sample 4 · block + l.
+        let blocks: Vec<(Vec<F>, Vec<F>)> = (0..SAMPLES / LANES)
+            .map(|blk| {
+                let m = (0..n * n).map(|e| F::from_fn(|l| ms[(blk * LANES + l) * n * n + e])).collect();
+                let b = (0..n).map(|k| F::from_fn(|l| rhs[(blk * LANES + l) * n + k])).collect();
+                (m, b)
+            })
+            .collect();
+        // Both paths solve the same systems: check the first block before timing.
+        {
+            let mut ws = Workspace::<F>::new(&case.chain);
+            ws.mm = blocks[0].0.clone();
+            ws.rhs[..n].copy_from_slice(&blocks[0].1);
+            factor_and_solve(&mut ws, &case.chain, 0, LANES).unwrap();
+            let m = &ms[..n * n];
+            let a = Mat::<f64>::from_fn(n, n, |i, j| m[i * n + j]);
+            let mut x = Mat::<f64>::from_fn(n, 1, |i, _| rhs[i]);
+            let mut mem = MemBuffer::new(factor::cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default()));
+            let mut l = a.clone();
+            factor::cholesky_in_place(
+                l.as_mut(),
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .unwrap();
+            solve::solve_in_place_with_conj(l.as_ref(), Conj::No, x.as_mut(), Par::Seq, MemStack::new(&mut mem));
+            for k in 0..n {
+                let (p, q) = (ws.rhs[k].get(0), x[(k, 0)]);
+                assert!((p - q).abs() <= 1e-9 * (1.0 + q.abs()), "n = {n}: lanes {p} vs faer {q}");
+            }
+        }
+        g.bench_function(BenchmarkId::new("lanes", n), |b| {
+            let mut ws = Workspace::<F>::new(&case.chain);
+            ws.mm = vec![F::zero(); n * n];
+            b.iter(|| {
+                for (blk, (m, r)) in blocks.iter().enumerate() {
+                    ws.mm.copy_from_slice(m);
+                    ws.rhs[..n].copy_from_slice(r);
+                    factor_and_solve(&mut ws, &case.chain, blk * LANES, LANES).unwrap();
+                    black_box(&ws.rhs);
+                }
+            })
+        });
+        g.bench_function(BenchmarkId::new("faer", n), |b| {
+            let mut a = Mat::<f64>::zeros(n, n);
+            let mut x = Mat::<f64>::zeros(n, 1);
+            let req = factor::cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default());
+            let mut mem = MemBuffer::new(req);
+            b.iter(|| {
+                for s in 0..SAMPLES {
+                    let m = &ms[s * n * n..(s + 1) * n * n];
+                    for i in 0..n {
+                        for j in 0..n {
+                            a[(i, j)] = m[i * n + j];
+                        }
+                        x[(i, 0)] = rhs[s * n + i];
+                    }
+                    let stack = MemStack::new(&mut mem);
+                    factor::cholesky_in_place(a.as_mut(), Default::default(), Par::Seq, stack, Default::default())
+                        .unwrap();
+                    let stack = MemStack::new(&mut mem);
+                    solve::solve_in_place_with_conj(a.as_ref(), Conj::No, x.as_mut(), Par::Seq, stack);
+                    black_box(&x);
+                }
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, algorithms, cholesky);
+criterion_main!(benches);

@@ -1,0 +1,21 @@
+"""The README's self-contained Python examples run as written (those that start with their
+imports), so the documentation cannot drift from the package."""
+
+from __future__ import annotations
+
+import pathlib
+import re
+
+import pytest
+
+README = pathlib.Path(__file__).resolve().parents[2] / "README.md"
+BLOCKS = [b for b in re.findall(r"```python\n(.*?)```", README.read_text(encoding="utf-8"), re.S) if b.startswith("import ")]
+
+
+def test_the_readme_has_runnable_examples() -> None:
+    assert len(BLOCKS) >= 2
+
+
+@pytest.mark.parametrize("block", BLOCKS, ids=[f"block{i}" for i in range(len(BLOCKS))])
+def test_readme_example_runs(block: str) -> None:
+    exec(compile(block, str(README), "exec"), {})
