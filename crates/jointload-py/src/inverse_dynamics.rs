@@ -23,9 +23,9 @@ use std::sync::Arc;
 use jointload::error::{fmt_shape, Extent};
 use jointload::frames::{resolve_joint_forces, Side};
 use jointload::outputs::{Dims, CONTRIBUTIONS, COUNT, INVERSE_DYNAMICS};
+use jointload::table::{contribution_row, contributions_table, Arrays, Component, Table};
 use jointload::{
-    contributions_into, inverse_dynamics_into, source_labels, sources, Buffers, Chain, Formulation, Options, Output,
-    Source,
+    contributions_into, inverse_dynamics_into, source_labels, Buffers, Chain, Formulation, Options, Output,
 };
 use numpy::prelude::*;
 use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyReadwriteArrayDyn};
@@ -357,36 +357,6 @@ pub fn inverse_dynamics<'py>(
     PyInverseDynamics::new(py, arrays, joints, batch, angles, Arc::clone(chain), formulation)
 }
 
-/// The per-sample parts of one output that the table and the plot show.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Component {
-    Torque,
-    ForceX,
-    ForceY,
-    Compression,
-    Shear,
-    MuscleTorque,
-}
-
-const COMPONENTS: &str = "\"torque\", \"force_x\", \"force_y\", \"compression\", \"shear\" or \"muscle_torque\"";
-
-impl Component {
-    fn parse(s: &str) -> PyResult<Component> {
-        Ok(match s {
-            "torque" => Component::Torque,
-            "force_x" => Component::ForceX,
-            "force_y" => Component::ForceY,
-            "compression" => Component::Compression,
-            "shear" => Component::Shear,
-            "muscle_torque" => Component::MuscleTorque,
-            other => return Err(invalid_option("component", COMPONENTS, format!("{other:?}"))),
-        })
-    }
-    fn in_link_frame(self) -> bool {
-        matches!(self, Component::Compression | Component::Shear)
-    }
-}
-
 /// The outputs of `Chain.inverse_dynamics` for a batch (SPEC §3), as float64 arrays with
 /// theta's batch shape `...` in front: read-only, except those the caller gave with out=,
 /// which are the caller's own arrays. Joint k is stored at index k-1.
@@ -656,7 +626,7 @@ impl PyInverseDynamics {
         on: Option<&str>,
         frame_angle: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let component = Component::parse(component)?;
+        let component = Component::parse(component).map_err(to_py)?;
         if !component.in_link_frame() {
             if let Some(on) = on {
                 return Err(invalid_option(
@@ -673,102 +643,40 @@ impl PyInverseDynamics {
                 ));
             }
         }
-        let (joints, ns) = self.rows("contributions_table")?;
+        let (joints, _) = self.rows("contributions_table")?;
         let k = joint_number(&self.chain, joint, "joint")?;
-        let jj = joints.iter().position(|&j| j == k).ok_or_else(|| {
-            invalid_option(
-                "joint",
-                &format!("one of the joints the contributions were computed for, {} (joints=)", fmt_shape(joints)),
-                k,
-            )
-        })?;
-        let (big_n, nj, n) = (self.n_samples(), joints.len(), self.n_links);
-        let labels = source_labels(&self.chain);
-        // Columns: (indices into the contributions' last axis, labels), then the total.
-        let (per, mut columns): (usize, Vec<String>) = match component {
-            Component::MuscleTorque => {
-                let muscles = sources(&self.chain)
-                    .iter()
-                    .zip(&labels)
-                    .filter(|(s, _)| matches!(s, Source::Muscle(_)))
-                    .map(|(_, l)| l.clone())
-                    .collect();
-                (self.chain.n_muscles(), muscles)
-            }
-            _ => (ns, labels),
+        let row = contribution_row(joints, k).map_err(to_py)?;
+        let (side, angle) = if component.in_link_frame() {
+            let side = parse_side(on.unwrap_or("distal"))?;
+            let angles = parse_frame_angle(py, frame_angle, 1, "the joint's frame angle")?;
+            (side, angles.map(|a| a[0]))
+        } else {
+            (Side::Distal, None)
         };
-        columns.push("total".to_owned());
-        let width = per + 1;
-        let mut values = vec![0.0; big_n * width];
-        // parts(s, v) and total(s) fill the table.
-        let mut fill = |parts: &dyn Fn(usize, usize) -> f64, total: Option<&dyn Fn(usize) -> f64>| {
-            for s in 0..big_n {
-                let row = &mut values[s * width..(s + 1) * width];
-                let mut sum = 0.0;
-                for (v, cell) in row[..per].iter_mut().enumerate() {
-                    *cell = parts(s, v);
-                    sum += *cell;
-                }
-                row[per] = total.map_or(sum, |t| t(s));
-            }
+        // The arrays the core reads the component from, as read-only views of their computed size.
+        let big_n = self.n_samples();
+        let dims = jointload::contributions::dims(&self.chain, joints.len());
+        let read = |o: Output, a: &Py<PyArrayDyn<f64>>| view(py, a, big_n * o.per_sample(&dims), o.name());
+        let theta = view(py, self.theta.as_ref().ok_or_else(internal_error)?, big_n * self.n_links, "theta")?;
+        let (parts, total) = (component.contributions(), component.total());
+        let parts = read(parts, self.get(parts).ok_or_else(internal_error)?)?;
+        let total = self.get(total).map(|a| read(total, a)).transpose()?;
+        let arrays = Arrays {
+            theta: theta.as_slice()?,
+            joints,
+            contributions: parts.as_slice()?,
+            total: total.as_ref().map(|t| t.as_slice()).transpose()?,
         };
-        match component {
-            Component::Torque | Component::MuscleTorque => {
-                let (c, total, names) = if component == Component::Torque {
-                    (
-                        self.get(Output::JointTorqueContributions),
-                        self.get(Output::JointTorque),
-                        ["joint_torque_contributions", "joint_torque"],
-                    )
-                } else {
-                    (
-                        self.get(Output::MuscleTorqueContributions),
-                        self.get(Output::MuscleTorque),
-                        ["muscle_torque_contributions", "muscle_torque"],
-                    )
-                };
-                let c = view(py, c.ok_or_else(internal_error)?, big_n * nj * per, names[0])?;
-                let c = c.as_slice()?;
-                let t = total.map(|t| view(py, t, big_n * n, names[1])).transpose()?;
-                let t = t.as_ref().map(|t| t.as_slice()).transpose()?;
-                let total = t.map(|t| move |s: usize| t[s * n + k - 1]);
-                fill(&|s, v| c[(s * nj + jj) * per + v], total.as_ref().map(|f| f as &dyn Fn(usize) -> f64));
-            }
-            Component::ForceX | Component::ForceY => {
-                let xy = usize::from(component == Component::ForceY);
-                let c = self.force_contributions(py, big_n * nj * ns * 2)?;
-                let c = c.as_slice()?;
-                let t = self.get(Output::JointForce).map(|t| view(py, t, big_n * n * 2, "joint_force")).transpose()?;
-                let t = t.as_ref().map(|t| t.as_slice()).transpose()?;
-                let total = t.map(|t| move |s: usize| t[2 * (s * n + k - 1) + xy]);
-                fill(&|s, v| c[2 * ((s * nj + jj) * per + v) + xy], total.as_ref().map(|f| f as &dyn Fn(usize) -> f64));
-            }
-            Component::Compression | Component::Shear => {
-                let side = parse_side(on.unwrap_or("distal"))?;
-                let angles = parse_frame_angle(py, frame_angle, 1, "the joint's frame angle")?;
-                let ci = usize::from(component == Component::Shear);
-                // This joint's rows of the contributions (N x 1 x S x 2) and of the total (N x 1 x 2).
-                let c = self.force_contributions(py, big_n * nj * ns * 2)?;
-                let c = c.as_slice()?;
-                let mut rows = Vec::with_capacity(big_n * ns * 2);
-                for s in 0..big_n {
-                    rows.extend_from_slice(&c[2 * (s * nj + jj) * ns..2 * (s * nj + jj + 1) * ns]);
-                }
-                let parts = self.resolve(py, &rows, &[k], ns, side, angles.as_deref())?;
-                let total = match self.get(Output::JointForce) {
-                    Some(f) => {
-                        let f = view(py, f, big_n * n * 2, "joint_force")?;
-                        let f = f.as_slice()?;
-                        let own: Vec<f64> =
-                            (0..big_n).flat_map(|s| [f[2 * (s * n + k - 1)], f[2 * (s * n + k - 1) + 1]]).collect();
-                        Some(self.resolve(py, &own, &[k], 1, side, angles.as_deref())?)
-                    }
-                    None => None,
-                };
-                let total = total.as_ref().map(|t| move |s: usize| t[2 * s + ci]);
-                fill(&|s, v| parts[2 * (s * ns + v) + ci], total.as_ref().map(|f| f as &dyn Fn(usize) -> f64));
-            }
-        }
+        let chain = &self.chain;
+        let tabulate = || {
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                contributions_table(chain, component, &arrays, row, side, angle)
+            }))
+        };
+        // Resolving in a link frame runs detached; reading the world-frame parts, attached.
+        let table = if component.in_link_frame() { py.detach(tabulate) } else { tabulate() };
+        let Table { columns, values } = table.map_err(|_| internal_error())?.map_err(to_py)?;
+        let width = columns.len();
         let values = to_array(py, values, &[big_n, width])?;
         let tabulate = py.import("jointload._table")?.getattr("tabulate")?;
         tabulate.call1((values, PyTuple::new(py, &columns)?))

@@ -12,7 +12,7 @@ use pyo3::types::PyString;
 use jointload::error::Extent;
 
 use crate::arrays::{as_f64_array, guard, slice};
-use crate::error::{invalid_option, shape};
+use crate::error::{invalid_option, shape, to_py};
 use crate::model::type_name;
 
 /// Largest thread count accepted by `threads` (each count has its own pool of that size).
@@ -43,36 +43,25 @@ pub(crate) fn parse_threads(threads: Option<&Bound<'_, PyAny>>) -> PyResult<Para
     }
 }
 
-/// A joint given as its 1-based number, or as a link's name (link k: joint k, the joint at the
-/// link's proximal end).
+/// A joint given as its 1-based number, or as a link's name: which joint a name means, and
+/// which numbers are joints, is the core's rule ([`Chain::joint_index`], [`Chain::joint_number`]).
 pub(crate) fn joint_number(chain: &Chain, obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<usize> {
-    let n = chain.n_links();
-    let expected = || format!("a joint number in 1..={n} or a link name in {:?} (link k: joint k)", chain.link_names());
     if let Ok(s) = obj.cast::<PyString>() {
-        let s = s.to_cow()?;
-        return match chain.body_index(&s) {
-            Some(k) if k >= 1 => Ok(k),
-            Some(_) => {
-                Err(invalid_option(argument, &expected(), format!("{s:?} (the base: no joint is proximal to it)")))
-            }
-            None => Err(invalid_option(argument, &expected(), format!("{s:?}"))),
-        };
+        return chain.joint_index(argument, &s.to_cow()?).map_err(to_py);
     }
-    if obj.is_instance_of::<pyo3::types::PyBool>() {
-        return Err(PyTypeError::new_err(format!(
+    let not_a_joint = || {
+        PyTypeError::new_err(format!(
             "{argument}: expected a joint number (int) or a link name (str), found {}",
             type_name(obj)
-        )));
+        ))
+    };
+    // bool is an int subclass in Python; joint=True is almost surely a mistake.
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(not_a_joint());
     }
     match obj.extract::<i64>() {
-        Ok(k) => usize::try_from(k)
-            .ok()
-            .filter(|k| (1..=n).contains(k))
-            .ok_or_else(|| invalid_option(argument, &expected(), k)),
-        Err(_) => Err(PyTypeError::new_err(format!(
-            "{argument}: expected a joint number (int) or a link name (str), found {}",
-            type_name(obj)
-        ))),
+        Ok(k) => chain.joint_number(argument, k).map_err(to_py),
+        Err(_) => Err(not_a_joint()),
     }
 }
 

@@ -128,6 +128,7 @@ pub mod outputs;
 pub mod paper;
 pub mod par;
 pub mod stages;
+pub mod table;
 
 /// The README's Rust example, compiled and run as a doctest.
 #[cfg(doctest)]
@@ -143,3 +144,4 @@ pub use inputs::{Formulation, Inputs, Options, Parallelism, PointFrame, Uses};
 pub use inverse_dynamics::{inverse_dynamics, inverse_dynamics_into, inverse_dynamics_scalar_into};
 pub use model::{polar, Attachment, Base, BodyRef, Chain, ChainSpec, Contact, Link, Muscle, DEFAULT_GRAVITY};
 pub use outputs::{Buffers, Output, Outputs, OutputsMut};
+pub use table::{contributions_table, Component, Table};

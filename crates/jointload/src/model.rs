@@ -478,4 +478,56 @@ impl Chain {
     pub fn body_index(&self, name: &str) -> Option<usize> {
         self.body_names().iter().position(|b| *b == name)
     }
+
+    /// The joint (1-based) a link's name means: the joint at the link's proximal end (link k:
+    /// joint k). The base's name is rejected, as no joint is proximal to the base; so is a
+    /// name the chain does not have. Errors are [`Error::InvalidOption`] about `argument`.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use jointload::{Base, Chain, ChainSpec, Link};
+    /// let chain = Chain::new(ChainSpec {
+    ///     links: vec![Link::new("thigh", 0.4, 7.0, [0.2, 0.0], 0.1), Link::new("shank", 0.4, 3.0, [0.2, 0.0], 0.04)],
+    ///     base: Base::new("pelvis", 10.0, [0.0, 0.0]),
+    ///     ..Default::default()
+    /// })
+    /// .unwrap();
+    /// assert_eq!(chain.joint_index("joint", "shank"), Ok(2)); // the knee
+    /// assert_eq!(
+    ///     chain.joint_index("joint", "pelvis").unwrap_err().to_string(),
+    ///     "joint: expected a joint number in 1..=2 or a link name in [\"thigh\", \"shank\"] (link k: joint k), \
+    ///      found \"pelvis\" (the base: no joint is proximal to it)"
+    /// );
+    /// ```
+    pub fn joint_index(&self, argument: &str, name: &str) -> Result<usize> {
+        match self.body_index(name) {
+            Some(k) if k >= 1 => Ok(k),
+            Some(_) => Err(self.invalid_joint(argument, format!("{name:?} (the base: no joint is proximal to it)"))),
+            None => Err(self.invalid_joint(argument, format!("{name:?}"))),
+        }
+    }
+
+    /// A joint given by its 1-based number `k`, checked to be one of the chain's joints
+    /// (`1..=n`). `k` is taken as given (it may be negative), so that the error, an
+    /// [`Error::InvalidOption`] about `argument`, shows it.
+    pub fn joint_number(&self, argument: &str, k: i64) -> Result<usize> {
+        usize::try_from(k)
+            .ok()
+            .filter(|k| (1..=self.n).contains(k))
+            .ok_or_else(|| self.invalid_joint(argument, k.to_string()))
+    }
+
+    /// The error of a joint given as `found` that is neither a joint number nor a link name.
+    fn invalid_joint(&self, argument: &str, found: String) -> Error {
+        Error::InvalidOption {
+            argument: argument.to_owned(),
+            expected: format!(
+                "a joint number in 1..={} or a link name in {:?} (link k: joint k)",
+                self.n,
+                self.link_names()
+            ),
+            found,
+        }
+    }
 }
