@@ -13,7 +13,7 @@
 //! with the contacts' forces $\vec R_c$ at $P_c$ and free moments $C_c$. A base acceleration
 //! $\vec a_{J_1}$ replaces $\vec g$ by $\vec g - \vec a_{J_1}$ everywhere ([`gravity`]).
 
-use super::kinematics::{com_acceleration, directions, joint_positions, next_joint_acceleration, offset};
+use super::kinematics::{com_acceleration, directions, joint_positions, next_joint_acceleration, offset_in};
 use super::{gather, world, Workspace};
 use crate::inputs::{Inputs, PointFrame};
 use crate::lanes::{Lane, V};
@@ -59,7 +59,8 @@ pub fn links<L: Lane, const KEEP_R: bool>(ws: &mut Workspace<L>, chain: &Chain, 
         let w1 = thdd[i];
         let w2 = thd[i] * thd[i];
         let u = u[i];
-        let r = offset(u, com[i]);
+        let w = u.perp();
+        let r = offset_in(u, w, com[i]);
         let a = com_acceleration(aj, r, w1, w2);
         ac[i] = a;
         (d[i], m_own[i]) = inertial(m[i], ic[i], r, a, g, w1);
@@ -70,7 +71,7 @@ pub fn links<L: Lane, const KEEP_R: bool>(ws: &mut Workspace<L>, chain: &Chain, 
             jv[i + 1] = j;
             j = j.add(u.scale1(l[i]));
         }
-        aj = next_joint_acceleration(aj, u, l[i], w1, w2);
+        aj = next_joint_acceleration(aj, u, w, l[i], w1, w2);
     }
     if need_j {
         jv[n + 1] = j;

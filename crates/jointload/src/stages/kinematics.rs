@@ -30,7 +30,13 @@ pub fn directions<L: Lane>(th: &[L], u: &mut [V<L>]) {
 /// $\vec r_i = x\hat u_i + y\hat w_i$ for a point `(x, y)` of link i's frame.
 #[inline(always)]
 pub fn offset<L: Lane>(u: V<L>, p: [f64; 2]) -> V<L> {
-    u.scale1(p[0]).add(u.perp().scale1(p[1]))
+    offset_in(u, u.perp(), p)
+}
+
+/// [`offset`] with $\hat w_i$ = `w` given.
+#[inline(always)]
+pub fn offset_in<L: Lane>(u: V<L>, w: V<L>, p: [f64; 2]) -> V<L> {
+    u.scale1(p[0]).add(w.scale1(p[1]))
 }
 
 /// $\vec a_{C_i} = \vec a_{J_i} + \ddot\theta_i\\,\hat k\times\vec r_i - \dot\theta_i^2\vec r_i$,
@@ -40,10 +46,11 @@ pub fn com_acceleration<L: Lane>(aj: V<L>, r: V<L>, w1: L, w2: L) -> V<L> {
     aj.add(r.perp().scale(w1)).sub(r.scale(w2))
 }
 
-/// $\vec a_{J_{i+1}} = \vec a_{J_i} + \ddot\theta_i l_i\hat w_i - \dot\theta_i^2 l_i\hat u_i$.
+/// $\vec a_{J_{i+1}} = \vec a_{J_i} + \ddot\theta_i l_i\hat w_i - \dot\theta_i^2 l_i\hat u_i$
+/// (`w` = $\hat w_i$).
 #[inline(always)]
-pub fn next_joint_acceleration<L: Lane>(aj: V<L>, u: V<L>, l: f64, w1: L, w2: L) -> V<L> {
-    aj.add(u.perp().scale(w1 * l).sub(u.scale(w2 * l)))
+pub fn next_joint_acceleration<L: Lane>(aj: V<L>, u: V<L>, w: V<L>, l: f64, w1: L, w2: L) -> V<L> {
+    aj.add(w.scale(w1 * l).sub(u.scale(w2 * l)))
 }
 
 /// $J_1 = 0$, $J_{i+1} = J_i + l_i\hat u_i$ for every link (`j[1..=n+1]`).
