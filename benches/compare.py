@@ -720,7 +720,7 @@ def dynamics_section(args, jl, pin, aff: Affinity, machine: list[str], notes: li
                 pin.abaInParallel(1, pool, q_all[:sub.stop].T, v_all[:sub.stop].T, tau[:sub.stop].T, a_b)
                 e3 = rel_err(a_b.T, ddq_pin)
                 checks.append(f"abaInParallel vs aba {e3:.1e}")
-                if e3 > 1e-12:
+                if e3 > 1e-9:  # a wrong layout gives O(1); rounding grows with n
                     die(f"n={n}: abaInParallel (in-place output) differs from aba by {e3:.2e}: "
                         "the output matrix was probably not written in place")
         print(f"agreement on {sub.stop} samples (max |Δ| / max |ref|): " + "; ".join(checks))

@@ -1,6 +1,8 @@
-//! Criterion benchmarks of the mass matrix and forward dynamics, and of the factorisation
-//! behind forward dynamics: the lane-wise Cholesky of the kernel (four samples at once, one
-//! per SIMD lane) against faer's dense Cholesky called once per sample on the same matrices.
+//! Criterion benchmarks of the mass matrix and forward dynamics, and of the solve behind
+//! forward dynamics, three ways on the same systems: the kernel's O(n) solve of the chain's
+//! semiseparable mass matrix (`chain`), a dense lane-wise Cholesky of the assembled matrix
+//! (`dense_lanes`; both four samples at once, one per SIMD lane), and faer's dense Cholesky
+//! called once per sample (`faer`).
 //!
 //! `cargo bench --bench dynamics`; throughput is in samples. Inputs are built outside the
 //! timed loops; the faer path reuses one matrix, one right-hand side and one scratch buffer
@@ -14,7 +16,8 @@ use faer::linalg::cholesky::llt::{factor, solve};
 use faer::{Conj, Mat, Par};
 use jointload::dynamics::{forward_dynamics_into, mass_matrix, mass_matrix_into, Coordinates};
 use jointload::lanes::{Lane, F, LANES};
-use jointload::stages::{mass_matrix::factor_and_solve, Workspace};
+use jointload::stages::mass_matrix::{factor_and_solve, solve_chain, suffix_masses};
+use jointload::stages::{body_loads, kinematics, Workspace};
 use jointload::{Inputs, Parallelism};
 use jointload_suite::seeded_case;
 
@@ -89,7 +92,34 @@ fn cholesky(c: &mut Criterion) {
                 assert!((p - q).abs() <= 1e-9 * (1.0 + q.abs()), "n = {n}: lanes {p} vs faer {q}");
             }
         }
-        g.bench_function(BenchmarkId::new("lanes", n), |b| {
+        // The kernel's inputs for the O(n) solve: link directions and centre-of-mass offsets.
+        let mu = suffix_masses(&case.chain);
+        let geometry: Vec<(Vec<_>, Vec<_>)> = (0..SAMPLES / LANES)
+            .map(|blk| {
+                let mut ws = Workspace::<F>::new(&case.chain);
+                for i in 0..n {
+                    ws.th[i] = F::from_fn(|l| case.theta[(blk * LANES + l) * n + i]);
+                }
+                body_loads::positions(&mut ws, &case.chain);
+                for i in 1..=n {
+                    ws.r[i] = kinematics::offset(ws.u[i], case.chain.coms()[i]);
+                }
+                (ws.u.clone(), ws.r.clone())
+            })
+            .collect();
+        g.bench_function(BenchmarkId::new("chain", n), |b| {
+            let mut ws = Workspace::<F>::new(&case.chain);
+            b.iter(|| {
+                for (blk, ((u, r), (_, rhs))) in geometry.iter().zip(&blocks).enumerate() {
+                    ws.u.copy_from_slice(u);
+                    ws.r.copy_from_slice(r);
+                    ws.rhs[..n].copy_from_slice(rhs);
+                    solve_chain(&mut ws, &case.chain, &mu, blk * LANES, LANES).unwrap();
+                    black_box(&ws.rhs);
+                }
+            })
+        });
+        g.bench_function(BenchmarkId::new("dense_lanes", n), |b| {
             let mut ws = Workspace::<F>::new(&case.chain);
             ws.mm = vec![F::zero(); n * n];
             b.iter(|| {

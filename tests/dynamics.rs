@@ -213,6 +213,38 @@ proptest! {
         }
     }
 
+    /// The O(n) solve of the chain's mass matrix (its rank-2 semiseparable Cholesky factor)
+    /// equals the dense Cholesky solve of the assembled matrix, and both solve M x = b.
+    #[test]
+    fn the_linear_time_solve_equals_the_dense_cholesky_solve(case in arb_case(12, 1), seed in 0u64..1000) {
+        use jointload::stages::{body_loads, kinematics, mass_matrix as mm, Workspace};
+        let ch = &case.chain;
+        let n = ch.n_links();
+        prop_assume!(well_conditioned(ch, 1e-4));
+        let mut ws = Workspace::<f64>::new(ch);
+        ws.th[..n].copy_from_slice(&case.theta[..n]);
+        body_loads::positions(&mut ws, ch);
+        for i in 1..=n {
+            ws.r[i] = kinematics::offset(ws.u[i], ch.coms()[i]);
+        }
+        let mu = mm::suffix_masses(ch);
+        mm::assemble(&mut ws, ch, &mu);
+        let m = DMatrix::from_row_slice(n, n, &ws.mm);
+        let b: Vec<f64> = (0..n).map(|k| ((k as u64 + 1) * (seed + 3)) as f64 % 7.0 - 3.0).collect();
+        ws.rhs[..n].copy_from_slice(&b);
+        let mut dense = Workspace::<f64>::new(ch);
+        dense.mm = ws.mm.clone();
+        dense.rhs[..n].copy_from_slice(&b);
+        mm::factor_and_solve(&mut dense, ch, 0, 1).unwrap();
+        mm::solve_chain(&mut ws, ch, &mu, 0, 1).unwrap();
+        let x = nalgebra::DVector::from_column_slice(&ws.rhs[..n]);
+        let residual = &m * &x - nalgebra::DVector::from_column_slice(&b);
+        prop_assert!(residual.amax() <= 1e-10 * (1.0 + m.amax() * x.amax()), "residual {}", residual);
+        for k in 0..n {
+            prop_assert!((ws.rhs[k] - dense.rhs[k]).abs() <= 1e-9 * (1.0 + x.amax()), "{} vs {}", ws.rhs[k], dense.rhs[k]);
+        }
+    }
+
     /// Threads and batch positions do not change a bit of the mass matrix or θ̈.
     #[test]
     fn threads_give_bit_identical_dynamics(case in arb_case(5, 1100)) {

@@ -26,16 +26,34 @@
 //!
 //! ## The linear algebra, and why it is not faer's
 //!
-//! M is factored by Cholesky (M = L Lᵀ) and solved in place, per sample, by
-//! [`crate::stages::mass_matrix::factor_and_solve`], written once over lanes: in the batched path
-//! four samples are factored at once, one per SIMD lane, with no branches but the pivot
-//! check. Per sample this is n³/6 + O(n²) multiply–adds. A per-sample call of a general
-//! dense library (faer's `Llt`) pays a fixed cost per matrix — a matrix header, a dynamic
-//! dispatch on size, scalar code for tiny sizes — that is larger than the whole
-//! factorisation for the n ≤ 12 of musculoskeletal chains, and vectorises within one matrix
-//! rather than across samples. The criterion bench `dynamics` times both on the same
-//! matrices (see the README's Performance section for the numbers); the lane-wise
-//! factorisation is what the batched path runs.
+//! Forward dynamics never forms M. The mass matrix of a chain is a diagonal plus a rank-2
+//! semiseparable matrix ($M_{kj} = \vec q_k\cdot\vec p_j$ below the diagonal), and so is its
+//! Cholesky factor: [`crate::stages::mass_matrix::solve_chain`] factors and solves it in O(n)
+//! per sample, written once over lanes, so that the batched path solves four samples at once,
+//! one per SIMD lane. Forward dynamics therefore costs O(n) per sample, like inverse
+//! dynamics; only the mass matrix as an output is O(n²), its size.
+//!
+//! The criterion bench `dynamics` (group `cholesky`) times three solves of the same systems,
+//! one thread, 4096 samples, on the project's 2-CPU AMD EPYC (Zen 1, AVX2), ns per sample:
+//!
+//! | n | O(n) chain solve (lanes) | dense Cholesky (lanes) | faer `cholesky_in_place` + solve, per sample |
+//! |---:|---:|---:|---:|
+//! | 3 | 40 | 26 | 143 |
+//! | 6 | 93 | 80 | 561 |
+//! | 12 | 191 | 314 | 1175 |
+//! | 24 | 314 | 1859 | 5049 |
+//! | 48 | 822 | 10946 | 11961 |
+//!
+//! (The chain column includes copying each block's link directions and offsets into the
+//! workspace.) A general dense library pays, per matrix, a fixed cost (views, dispatch on
+//! size, scalar code for tiny sizes) that exceeds the whole factorisation for the n ≤ 12 of
+//! musculoskeletal chains, and vectorises within one matrix rather than across samples; at
+//! n = 48 its n³ work is what remains. The dense lane-wise factorisation
+//! ([`crate::stages::mass_matrix::factor_and_solve`]) wins only at n ≤ 6 on the solve alone,
+//! and not in the whole forward-dynamics kernel, where it also needs M assembled (measured
+//! with both paths in the kernel: n = 6, 176–182 ns against 200–237 ns per sample); it is kept
+//! as the reference the O(n) solve is tested against. faer is therefore a benchmark baseline
+//! (a dev-dependency), not a dependency of the library.
 //!
 //! ## Singular models
 //!
@@ -282,8 +300,7 @@ impl BlockKernel for ForwardKernel<'_, '_> {
         for k in 1..=n {
             rhs[k - 1] = x(k) - x(k + 1);
         }
-        mm::assemble(ws, ch, &self.mu);
-        let solve = mm::factor_and_solve(ws, ch, s0, valid);
+        let solve = mm::solve_chain(ws, ch, &self.mu, s0, valid);
         if err.is_ok() {
             err = solve;
         }

@@ -14,6 +14,23 @@
 //! motion read $M\ddot\theta + \vec h(\theta, \dot\theta, \text{loads}) = Q$. Assembly costs
 //! O(n²) per sample.
 //!
+//! ## Solving M x = b in O(n)
+//!
+//! Below the diagonal, $M_{kj} = \vec q_k\cdot\vec p_j$ ($k > j$) with $\vec p_j = l_j\hat u_j$
+//! and $\vec q_k = \vec h_k$: M is a diagonal plus a semiseparable matrix of rank 2, and so is
+//! its Cholesky factor. With $L_{kj} = \vec q_k\cdot\vec g_j$ ($k > j$) and the 2 × 2 matrices
+//! $S_j = \sum_{i<j}\vec g_i\vec g_i^{\mathsf T}$, the factorisation M = L Lᵀ reads
+//!
+//! $$L_{jj}^2 = M_{jj} - \vec q_j^{\mathsf T} S_j\,\vec q_j,\qquad
+//! \vec g_j = (\vec p_j - S_j\vec q_j)/L_{jj},$$
+//!
+//! (substitute into $L_{kj} = (M_{kj} - \sum_{i<j}L_{ki}L_{ji})/L_{jj}$), and the two
+//! triangular solves carry one running 2-vector each:
+//! $y_k = (b_k - \vec q_k\cdot\sum_{j<k}\vec g_j y_j)/L_{kk}$ and
+//! $x_j = (y_j - \vec g_j\cdot\sum_{k>j}\vec q_k x_k)/L_{jj}$. [`solve_chain`] does this in
+//! O(n) per sample without forming M; it is the same factorisation as the dense
+//! [`factor_and_solve`], with the sums taken in another order.
+//!
 //! M is symmetric positive semi-definite, and definite unless some motion moves no mass: a
 //! link with no rotational inertia about its joint ($I_C = 0$, centre of mass on the joint and
 //! nothing distal, or $l = 0$) makes it singular in every posture ([`check_model`]); chains of
@@ -22,7 +39,7 @@
 
 use super::Workspace;
 use crate::error::{Error, Result};
-use crate::lanes::Lane;
+use crate::lanes::{Lane, V};
 use crate::model::Chain;
 
 /// Relative size of a Cholesky pivot (against its diagonal entry) below which the mass
@@ -108,12 +125,7 @@ pub fn factor_and_solve<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, s0: usize
             let positive = s.get(lane) > PIVOT_TOLERANCE * diag.get(lane);
             if !positive {
                 if err.is_ok() && lane < valid && !bad.get(lane).is_nan() {
-                    err = Err(Error::SingularMassMatrix {
-                        index: k,
-                        link: chain.body_name(k + 1).unwrap_or_default().to_owned(),
-                        sample: Some(s0 + lane),
-                        reason: "no acceleration of this link follows from the loads in this posture".to_owned(),
-                    });
+                    err = Err(singular_at(chain, k, s0 + lane));
                 }
                 s.set(lane, f64::NAN);
             }
@@ -147,6 +159,64 @@ pub fn factor_and_solve<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, s0: usize
         rhs[i] = x / mm[i * n + i];
     }
     err
+}
+
+/// Solve M x = `rhs` in place in O(n), without forming M (see the module docs): needs `u` and
+/// `r`; `mu` from [`suffix_masses`]. Pivots are checked as in [`factor_and_solve`].
+#[inline(always)]
+pub fn solve_chain<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, mu: &[f64], s0: usize, valid: usize) -> Result<()> {
+    let n = chain.n_links();
+    let (l, m, ic) = (&chain.lengths()[..=n], &chain.masses()[..=n], &chain.inertias()[..=n]);
+    let Workspace { u, r, rhs, bad, chol, .. } = ws;
+    let (u, r, rhs) = (&u[..=n], &r[..=n], &mut rhs[..n]);
+    chol.resize(n + 1, (V::zero(), V::zero(), L::zero()));
+    let mut err = Ok(());
+    // S = Σ g gᵀ (symmetric 2 × 2) and t = Σ g_j y_j, over the links done.
+    let (mut sxx, mut sxy, mut syy) = (L::zero(), L::zero(), L::zero());
+    let mut t = V::zero();
+    for k in 1..=n {
+        let p = u[k].scale1(l[k]);
+        let q = u[k].scale1(mu[k + 1] * l[k]).add(r[k].scale1(m[k]));
+        let diag = L::splat(ic[k]) + r[k].dot(r[k]) * m[k] + L::splat(mu[k + 1] * l[k] * l[k]);
+        let sq = V { x: sxx * q.x + sxy * q.y, y: sxy * q.x + syy * q.y };
+        let mut s = diag - q.dot(sq);
+        for lane in 0..L::WIDTH {
+            // NaN compares false: a NaN pivot is singular too.
+            let positive = s.get(lane) > PIVOT_TOLERANCE * diag.get(lane);
+            if !positive {
+                if err.is_ok() && lane < valid && !bad.get(lane).is_nan() {
+                    err = Err(singular_at(chain, k - 1, s0 + lane));
+                }
+                s.set(lane, f64::NAN);
+            }
+        }
+        let lkk = s.sqrt();
+        let g = p.sub(sq).scale(L::splat(1.0) / lkk);
+        let y = (rhs[k - 1] - q.dot(t)) / lkk;
+        rhs[k - 1] = y;
+        t = t.add(g.scale(y));
+        sxx += g.x * g.x;
+        sxy += g.x * g.y;
+        syy += g.y * g.y;
+        chol[k] = (q, g, lkk);
+    }
+    let mut w = V::zero();
+    for j in (1..=n).rev() {
+        let (q, g, ljj) = chol[j];
+        let x = (rhs[j - 1] - g.dot(w)) / ljj;
+        rhs[j - 1] = x;
+        w = w.add(q.scale(x));
+    }
+    err
+}
+
+fn singular_at(chain: &Chain, index: usize, sample: usize) -> Error {
+    Error::SingularMassMatrix {
+        index,
+        link: chain.body_name(index + 1).unwrap_or_default().to_owned(),
+        sample: Some(sample),
+        reason: "no acceleration of this link follows from the loads in this posture".to_owned(),
+    }
 }
 
 /// The mass matrix in relative joint angles, $M_q = T^{\mathsf T} M T$ with θ = T q

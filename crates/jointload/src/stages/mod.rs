@@ -68,6 +68,9 @@ pub struct Workspace<L> {
     pub mm: Vec<L>,
     /// The right-hand side of a solve, then its solution.
     pub rhs: Vec<L>,
+    /// Per link k: the generators q_k, g_k and the pivot L_kk of the mass matrix's O(n)
+    /// Cholesky factor ([`mass_matrix::solve_chain`]).
+    pub chol: Vec<(V<L>, V<L>, L)>,
     /// 0 in a lane whose inputs are all finite, NaN otherwise: the sum of `x − x` over every
     /// input value read.
     pub bad: L,
@@ -107,6 +110,7 @@ impl<L: Lane> Workspace<L> {
             line: vec![(V::zero(), V::zero()); muscles],
             mm: Vec::new(),
             rhs: vec![L::zero(); b],
+            chol: Vec::new(),
             bad: L::zero(),
             n,
         }
