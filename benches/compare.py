@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Side-by-side benchmark of jointload against Pinocchio, MuJoCo, numpy and the memory floor.
 
-One process, the same chains and the same seeded states for every tool (SPEC §6, issue 5):
+One process, the same chains and the same seeded states for every tool (the project's performance targets, listed at the end of each report):
 
 1. Chains: serial planar chains of n links (fixed base, gravity (0, -9.81)), realistic
    non-slender links (centre of mass off the link axis), built from a seed.
@@ -19,7 +19,7 @@ One process, the same chains and the same seeded states for every tool (SPEC §6
    * ``jl 1t out=`` / ``jl 2t out=``: the same call writing into preallocated, already-touched
      output arrays (``out={"joint_torque": ..., "joint_force": ...}``), as a loop over many
      batches would, and as the Rust bench does;
-   * ``jl 1t all outputs`` (informative): the default call, every output of SPEC §3;
+   * ``jl 1t all outputs`` (informative): the default call, every inverse-dynamics output;
    * ``rust 1t`` / ``rust 2t``: the Rust kernel alone, ``examples/profile_totals`` (built with
      ``cargo build --release`` unless ``--no-rust``), run as a subprocess right after the
      Python timings of that n, on the same CPU: kinematics-only chains of the same n from its
@@ -35,7 +35,7 @@ One process, the same chains and the same seeded states for every tool (SPEC §6
    * ``floor+alloc`` (informative): ``inp.copy()``, the same copy into a freshly allocated
      array, i.e. including the page faults every API that returns new arrays pays.
 
-4. Mass matrix and forward dynamics (SPEC §6-7; ``--dynamics-only`` runs this section alone,
+4. Mass matrix and forward dynamics (``--dynamics-only`` runs this section alone,
    ``--no-dynamics`` leaves it out; n from ``--dyn-n``, default 3, 6, 12, 24, 48).  The same
    chains; theta and theta_dot as above, and joint torques tau = jointload's inverse dynamics
    of the seeded accelerations, so the accelerations to recover are known.  Agreement first,
@@ -114,7 +114,7 @@ DEFAULT_NS = (2, 3, 6, 12, 24, 48, 96)
 QUICK_NS = (3, 12)
 DYN_NS = (3, 6, 12, 24, 48)  # mass matrix and forward dynamics
 QUICK_DYN_NS = (3, 12)
-DYN_TARGET_NS = range(3, 13)  # SPEC §6: >= 10x abaInParallel for n = 3..12
+DYN_TARGET_NS = range(3, 13)  # target: >= 10x abaInParallel for n = 3..12
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
@@ -638,7 +638,7 @@ def torques_in_place(chain, x: np.ndarray, chunk: int = 1 << 16) -> None:
 
 
 def dynamics_section(args, jl, pin, aff: Affinity, machine: list[str], notes: list[str], cmdline: str) -> None:
-    """Mass matrix and forward dynamics against Pinocchio's aba / abaInParallel (SPEC §6-7)."""
+    """Mass matrix and forward dynamics against Pinocchio's aba / abaInParallel."""
     have_aba = pin is not None and hasattr(pin, "abaInParallel") and hasattr(pin, "ModelPool")
     dnotes = list(notes)
     if pin is not None and not have_aba:
@@ -889,7 +889,7 @@ def dynamics_section(args, jl, pin, aff: Affinity, machine: list[str], notes: li
         "",
         "\n".join(oh_rows),
         "",
-        "SPEC §6 targets (new algorithms):",
+        "Targets (new algorithms):",
         "",
         *verdict,
         "",
@@ -996,7 +996,7 @@ def main() -> None:
     z = np.zeros((64, 2))
     warm.inverse_dynamics(z, z, z, threads=2)
     warm.inverse_dynamics(z, z, z, threads=1)
-    # Totals only (SPEC §6) through `outputs=` where this jointload has it; older builds
+    # Totals only (the targets' kind of call) through `outputs=` where this jointload has it; older builds
     # always return every output.
     global TOTALS
     try:
@@ -1136,7 +1136,7 @@ def main() -> None:
             timers.append(Timer("jl 1t out=", jl_out(1), big_n, fast, 1))
             timers.append(Timer("jl 2t out=", jl_out(2), big_n, fast, 2))
         if TOTALS:
-            # informative: the default call, which returns every output of SPEC §3
+            # informative: the default call, which returns every inverse-dynamics output
             timers.append(Timer("jl 1t all outputs", jl_call(1, totals=False), big_n, slow, 1))
         floor_out = np.empty_like(x)
         np.copyto(floor_out, x)  # touch every page once
@@ -1272,7 +1272,7 @@ def main() -> None:
         oh_rows.append(f"| {n} | " + " | ".join(f"{o[k][0]:.2f}" if k in o else "—" for k in oh_keys) + " |")
     oh_table = "\n".join(oh_rows)
 
-    # ---------------- SPEC §6 verdicts ----------------
+    # ---------------- verdicts on the targets ----------------
     verdict = []
     by_n = {r["n"]: r["res"] for r in rows}
 
@@ -1354,7 +1354,7 @@ def main() -> None:
         "(joint_torque and joint_force) through Python, returning a fresh result (jointload 1t/2t) or into "
         "preallocated arrays (jl 1t/2t out=); rust 1t/2t: the Rust kernel alone (examples/profile_totals, "
         "outputs preallocated); jl 1t all outputs: the default call, every output "
-        "of SPEC §3; Pinocchio/MuJoCo: torques only; floor: "
+        "of inverse dynamics; Pinocchio/MuJoCo: torques only; floor: "
         "copying 3n doubles in and 3n out per sample into a preallocated buffer (floor+alloc: into a fresh array). "
         "others' load: share of all CPUs used by other processes during that n's timings (should be ~0 %).",
         "",
@@ -1369,7 +1369,7 @@ def main() -> None:
         "",
         oh_table,
         "",
-        "SPEC §6 targets:",
+        "Targets:",
         "",
         *verdict,
         "",

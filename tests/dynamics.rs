@@ -245,6 +245,89 @@ proptest! {
         }
     }
 
+    /// Forward dynamics against the paper's literal equations alone: τ(θ̈) from Eq. (23) is
+    /// affine in θ̈, so its columns τ(e_j) − τ(0) and τ(0) give the accelerations for the
+    /// applied torques by a dense solve (nalgebra's LU), with contacts, free moments, muscles
+    /// and a base acceleration — no stage of the engine involved.
+    #[test]
+    fn forward_dynamics_solves_the_paper_s_equations(case in arb_case(5, 1)) {
+        use jointload::paper::{self, Sample, State};
+        let ch = &case.chain;
+        let n = ch.n_links();
+        prop_assume!(well_conditioned(ch, 1e-3));
+        let (th, thd) = (&case.theta[..n], &case.theta_dot[..n]);
+        let tensions = &case.muscle_forces[..ch.n_muscles()];
+        let base = case.base_acceleration.as_ref().map(|a| &a[..2]);
+        let tau_at = |thdd: &[f64]| -> Vec<f64> {
+            let sample = Sample {
+                contact_forces: Some(&case.contact_forces[..2 * ch.n_contacts()]),
+                contact_moments: Some(&case.contact_moments[..ch.n_contacts()]),
+                muscle_forces: Some(tensions),
+                base_acceleration: base,
+                ..Sample::new(th, thd, thdd)
+            };
+            let st = State::new(ch, &sample).unwrap();
+            // Required torque minus what the muscles produce: what ideal actuators add.
+            (1..=n).map(|k| paper::eq23(&st, k) - paper::eq22(&st, k)).collect()
+        };
+        let t0 = tau_at(&vec![0.0; n]);
+        let a = DMatrix::from_fn(n, n, |k, j| {
+            let mut e = vec![0.0; n];
+            e[j] = 1.0;
+            tau_at(&e)[k] - t0[k]
+        });
+        let applied: Vec<f64> = (0..n).map(|k| 3.0 * (k as f64 - 1.0)).collect();
+        let rhs = nalgebra::DVector::from_iterator(n, (0..n).map(|k| applied[k] - t0[k]));
+        let oracle = a.lu().solve(&rhs).unwrap();
+        let mut inputs = Inputs::state(th, thd)
+            .joint_torque(&applied)
+            .muscle_forces(tensions)
+            .contact_forces(&case.contact_forces[..2 * ch.n_contacts()])
+            .contact_moments(&case.contact_moments[..ch.n_contacts()]);
+        if let Some(b) = base {
+            inputs = inputs.base_acceleration(b);
+        }
+        let got = forward_dynamics(ch, &inputs, seq()).unwrap();
+        for k in 0..n {
+            prop_assert!((got[k] - oracle[k]).abs() <= 1e-8 * (1.0 + oracle.amax()), "θ̈_{}: {} vs {}", k + 1, got[k], oracle[k]);
+        }
+    }
+
+    /// On SIMD lanes, with a partial block (fewer than four real samples), the O(n) solve
+    /// agrees lane by lane with the dense solve of the assembled matrix.
+    #[test]
+    fn the_lane_wise_solves_agree_on_partial_blocks(case in arb_case(8, 4), valid in 1usize..=4) {
+        use jointload::lanes::{Lane, F, LANES};
+        use jointload::stages::{body_loads, kinematics, mass_matrix as mm, Workspace};
+        let ch = &case.chain;
+        let n = ch.n_links();
+        prop_assume!(well_conditioned(ch, 1e-4));
+        let mut ws = Workspace::<F>::new(ch);
+        for i in 0..n {
+            ws.th[i] = F::from_fn(|l| case.theta[l * n + i]);
+        }
+        body_loads::positions(&mut ws, ch);
+        for i in 1..=n {
+            ws.r[i] = kinematics::offset(ws.u[i], ch.coms()[i]);
+        }
+        let mu = mm::suffix_masses(ch);
+        let mut dense = Workspace::<F>::new(ch);
+        mm::assemble(&mut ws, ch, &mu);
+        dense.mm = ws.mm.clone();
+        for k in 0..n {
+            ws.rhs[k] = F::from_fn(|l| (k + 2 * l) as f64 - 1.5);
+            dense.rhs[k] = ws.rhs[k];
+        }
+        prop_assert!(mm::solve_chain(&mut ws, ch, &mu, 100, valid).is_ok());
+        prop_assert!(mm::factor_and_solve(&mut dense, ch, 100, valid).is_ok());
+        for l in 0..LANES {
+            for k in 0..n {
+                let (a, b) = (ws.rhs[k].get(l), dense.rhs[k].get(l));
+                prop_assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "lane {} θ̈_{}: {} vs {}", l, k + 1, a, b);
+            }
+        }
+    }
+
     /// Threads and batch positions do not change a bit of the mass matrix or θ̈.
     #[test]
     fn threads_give_bit_identical_dynamics(case in arb_case(5, 1100)) {
@@ -285,10 +368,10 @@ fn a_link_without_rotational_inertia_is_a_singular_model() {
     assert!(inverse_dynamics(&chain, &Inputs::new(&th, &th, &th), &Options::default()).is_ok());
 }
 
-/// Two massless-looking point masses (no inertia): link 1's mass sits on joint 1, link 2's
-/// at its far end. With link 2 folded back along link 1 (θ_2 = θ_1 + π and the mass at
-/// J_1's distance l_1), turning joint 1 and joint 2 move the mass the same way: M is
-/// singular in that posture only.
+/// Two links without rotational inertia: link 1's mass sits on joint 1, link 2's is a point
+/// mass 0.5 m along it. With link 2 in line with link 1 (θ_2 = θ_1), turning joint 1 and
+/// turning joint 2 move that mass along the same direction, and link 1's mass not at all:
+/// M is singular in that posture only.
 #[test]
 fn a_posture_with_a_singular_mass_matrix_is_reported_with_its_sample() {
     let chain = Chain::new(ChainSpec {
@@ -301,6 +384,45 @@ fn a_posture_with_a_singular_mass_matrix_is_reported_with_its_sample() {
     let e = forward_dynamics(&chain, &Inputs::state(&th, &[0.0; 6]), Parallelism::Sequential).unwrap_err();
     assert!(matches!(e, Error::SingularMassMatrix { sample: Some(1), index: 1, .. }), "{e}");
     assert_eq!(e.kind(), ErrorKind::Model);
+}
+
+/// In a block of four, a lane in a singular posture is NaN and the others are solved as
+/// usual; it is reported only when it is a real sample of the batch (not padding of a
+/// partial block).
+#[test]
+fn a_singular_lane_is_nan_and_reported_only_if_real() {
+    use jointload::lanes::{Lane, F, LANES};
+    use jointload::stages::{body_loads, kinematics, mass_matrix as mm, Workspace};
+    let chain = Chain::new(ChainSpec {
+        links: vec![Link::new("a", 1.0, 1.0, [0.0, 0.0], 0.0), Link::new("b", 0.5, 1.0, [0.5, 0.0], 0.0)],
+        ..Default::default()
+    })
+    .unwrap();
+    // Lane 2 aligned (θ_2 = θ_1): singular; the others not.
+    let th = [[0.3, 1.2], [0.1, -0.9], [0.4, 0.4], [-0.5, 0.7]];
+    for valid in [2, 3, 4] {
+        let mut ws = Workspace::<F>::new(&chain);
+        for i in 0..2 {
+            ws.th[i] = F::from_fn(|l| th[l][i]);
+        }
+        body_loads::positions(&mut ws, &chain);
+        for i in 1..=2 {
+            ws.r[i] = kinematics::offset(ws.u[i], chain.coms()[i]);
+        }
+        ws.rhs[0] = F::splat(1.0);
+        ws.rhs[1] = F::splat(-2.0);
+        let mu = mm::suffix_masses(&chain);
+        let r = mm::solve_chain(&mut ws, &chain, &mu, 40, valid);
+        if valid > 2 {
+            assert!(matches!(r, Err(Error::SingularMassMatrix { sample: Some(42), .. })), "{r:?}");
+        } else {
+            assert!(r.is_ok(), "{r:?}");
+        }
+        for l in 0..LANES {
+            let x = [ws.rhs[0].get(l), ws.rhs[1].get(l)];
+            assert_eq!(x.iter().all(|v| v.is_nan()), l == 2, "lane {l}: {x:?}");
+        }
+    }
 }
 
 #[test]

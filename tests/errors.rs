@@ -1,4 +1,4 @@
-//! Every bad model and bad input of SPEC §5 returns its typed error, naming what was wrong.
+//! Every bad model and bad input returns its typed error, naming what was wrong.
 
 use jointload::{
     inverse_dynamics, inverse_dynamics_into, Base, Chain, ChainSpec, Contact, Error, ErrorKind, Inputs, Link, Muscle,
@@ -214,4 +214,38 @@ fn kernels_called_directly_check_their_range_buffers_and_scratch() {
     assert_eq!(chain.body_name(3), None);
     assert_eq!(jointload::Source::Muscle(5).label(&chain), None);
     assert_eq!(jointload::Source::AngularVelocity(0).label(&chain), None);
+}
+
+/// When several samples of one block of four fail, every path reports the earliest sample,
+/// whichever muscle fails first in model order: the vectorised and the scalar inverse
+/// dynamics, the contributions and the moment arms agree.
+#[test]
+fn the_earliest_failing_sample_is_reported_whatever_the_muscle_order() {
+    let mut spec = two_links();
+    // Muscle 0 runs from the base origin to the shank point (0.45, 0): with a 0.45 m thigh
+    // they coincide when the shank is folded back, θ_2 = θ_1 + π. Muscle 1 runs from a base
+    // point on the circle of radius 0.45 to the knee J_2 = 0.45 û_1: they coincide when θ_1 = 1.
+    let p = [0.45 * 1f64.cos(), 0.45 * 1f64.sin()];
+    spec.muscles = vec![
+        Muscle::new("folded", (0, [0.0, 0.0]), ("shank", [0.45, 0.0])),
+        Muscle::new("knee", (0, p), ("shank", [0.0, 0.0])),
+    ];
+    let chain = Chain::new(spec).unwrap();
+    // Sample 1: muscle 1 coincides; sample 2: muscle 0 coincides (one block: samples 0..4).
+    let th = [0.3, 0.8, 1.0, 0.2, 0.3, 0.3 + std::f64::consts::PI, -0.5, 0.4];
+    let z = [0.0; 8];
+    let t = [5.0; 8];
+    let inputs = Inputs::new(&th, &z, &z).muscle_forces(&t);
+    let o = Options::default();
+    let first = |e: Error| match e {
+        Error::CoincidentAttachments { sample, muscle, .. } => (sample, muscle),
+        other => panic!("{other}"),
+    };
+    assert_eq!(first(inverse_dynamics(&chain, &inputs, &o).unwrap_err()), (1, 1));
+    let mut out = jointload::Outputs::zeros(4, 2);
+    let scalar = jointload::inverse_dynamics_scalar_into(&chain, &inputs, &o, out.as_mut()).unwrap_err();
+    assert_eq!(first(scalar), (1, 1));
+    assert_eq!(first(jointload::contributions(&chain, &inputs, &o, None).unwrap_err()), (1, 1));
+    let arms = jointload::moment_arms(&chain, &th, Parallelism::Sequential).unwrap_err();
+    assert_eq!(first(arms), (1, 1));
 }

@@ -38,7 +38,7 @@ class JointloadError(ValueError):
     """Base class of every jointload error; a subclass of ValueError."""
 
 class ModelError(JointloadError):
-    """The chain description is not a valid model (raised when the chain is built)."""
+    """The chain is not a valid model for what is asked: a bad description (raised when the chain is built), or a mass matrix that is singular (raised by mass_matrix and forward_dynamics)."""
 
 class ShapeError(JointloadError):
     """An input array has the wrong shape."""

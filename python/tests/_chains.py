@@ -8,7 +8,7 @@ import numpy as np
 
 import jointload as jl
 
-# The outputs of SPEC §3, in its order, spelled out here rather than read from the package.
+# The inverse-dynamics outputs, in the package's order, spelled out here rather than read from the package.
 OUTPUTS = (
     "joint_torque",
     "joint_force",

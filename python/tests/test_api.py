@@ -76,7 +76,7 @@ def link(**kw) -> jl.Link:
     return jl.Link(**p)
 
 
-# --- model errors (SPEC §5) -------------------------------------------------------------------
+# --- model errors -------------------------------------------------------------------------------
 
 MODEL_ERRORS = [
     ("mass nan", lambda: jl.Chain([link(mass=float("nan"))]), "links[0].mass"),

@@ -30,7 +30,7 @@ FORMULATIONS = ("distal", "proximal")
 
 
 def source_list(spec: Spec) -> list[tuple[str, int]]:
-    """(kind, index) in SPEC order: gravity of bodies 0..n, contacts, muscles, angular
+    """(kind, index) in the documented order: gravity of bodies 0..n, contacts, muscles, angular
     accelerations and velocities of links 1..n, the base acceleration."""
     n = spec.n
     return (

@@ -1,4 +1,4 @@
-"""Mass matrix, moment arms and forward dynamics (SPEC §7), each against its own oracle.
+"""Mass matrix, moment arms and forward dynamics, each against its own oracle.
 
 * The mass matrix against the kinetic energy of the links summed in numpy from each centre of
   mass's velocity and each link's spin, against Pinocchio's `crba` on the chain mapped as in
@@ -383,7 +383,7 @@ def test_massless_rotation_of_the_last_link_is_a_model_error_but_inverse_dynamic
     )  # fmt: skip
     for name in ("joint_torque", "joint_force", "residual_torque"):
         close(getattr(res, name), ref[name], name, 1e-10)
-    # Moment arms are geometry alone (SPEC §7 names only the mass matrix and the dynamics).
+    # Moment arms are geometry alone: a singular mass matrix does not concern them.
     assert chain.moment_arms(s.theta).shape == (4, n, len(spec.muscles))
 
 

@@ -1,5 +1,6 @@
-"""The README's self-contained Python examples run as written (those that start with their
-imports), so the documentation cannot drift from the package."""
+"""The README's self-contained Python examples run as written, so the documentation cannot
+drift from the package. Self-contained blocks start with their imports; the others continue
+an earlier block and are not run on their own."""
 
 from __future__ import annotations
 
@@ -12,8 +13,9 @@ README = pathlib.Path(__file__).resolve().parents[2] / "README.md"
 BLOCKS = [b for b in re.findall(r"```python\n(.*?)```", README.read_text(encoding="utf-8"), re.S) if b.startswith("import ")]
 
 
-def test_the_readme_has_runnable_examples() -> None:
-    assert len(BLOCKS) >= 2
+def test_the_readme_has_its_runnable_examples() -> None:
+    # The quick start, and the mass matrix, moment arms and forward dynamics example.
+    assert len(BLOCKS) == 2
 
 
 @pytest.mark.parametrize("block", BLOCKS, ids=[f"block{i}" for i in range(len(BLOCKS))])

@@ -8,6 +8,7 @@ import ast
 import pathlib
 
 import numpy as np
+import pytest
 
 import jointload as jl
 
@@ -27,25 +28,44 @@ def test_the_stub_declares_exactly_the_registry_outputs_of_a_result() -> None:
     assert set(jl.OUTPUTS) | set(jl.CONTRIBUTION_OUTPUTS) <= set(jl.OUTPUT_SPECS)
 
 
-def test_every_registry_output_of_a_result_has_its_declared_shape() -> None:
+def test_every_registry_output_has_its_documented_shape() -> None:
     rng = np.random.default_rng(11)
     spec = random_spec(rng, 4)
     chain = build(spec)
     s = random_samples(rng, spec, 5)
     res = chain.inverse_dynamics(s.theta, s.theta_dot, s.theta_ddot, contributions=True, joints=[1, 3], **s.kwargs())
-    size = {"link": spec.n, "joint": spec.n, "muscle": chain.n_muscles, "source": len(res.sources), "xy": 2}
-    for name in jl.OUTPUTS:
-        axes, unit, doc = jl.OUTPUT_SPECS[name]
-        assert getattr(res, name).shape == (5, *[size[a] for a in axes]), name
-        assert unit and doc
+    n, m, S, J = spec.n, chain.n_muscles, len(res.sources), 2
+    # The shapes the documentation gives, written out here (not read from the registry).
+    documented = {
+        "joint_torque": (5, n),
+        "joint_force": (5, n, 2),
+        "spanning_muscle_force": (5, n, 2),
+        "intersegmental_force": (5, n, 2),
+        "muscle_torque": (5, n),
+        "residual_torque": (5, n),
+        "force_residual": (5, 2),
+        "com_acceleration": (5, n, 2),
+        "joint_torque_contributions": (5, J, S),
+        "joint_force_contributions": (5, J, S, 2),
+        "muscle_torque_contributions": (5, J, m),
+    }
+    assert set(documented) == set(jl.OUTPUTS) | set(jl.CONTRIBUTION_OUTPUTS)
+    size = {"link": n, "joint": n, "muscle": m, "source": S, "xy": 2}
+    for name, shape in documented.items():
+        assert getattr(res, name).shape == shape, name
         assert name in dir(res)
-    for name in jl.CONTRIBUTION_OUTPUTS:
-        axes, _, _ = jl.OUTPUT_SPECS[name]
-        # The contribution rows are the selected joints.
-        want = [2 if (a == "joint" and i == 0) else size[a] for i, a in enumerate(axes)]
-        assert getattr(res, name).shape == (5, *want), name
-    assert chain.mass_matrix(s.theta).shape == (5, *[size[a] for a in jl.OUTPUT_SPECS["mass_matrix"][0]])
-    assert chain.moment_arms(s.theta).shape == (5, *[size[a] for a in jl.OUTPUT_SPECS["moment_arms"][0]])
+        axes, unit, doc = jl.OUTPUT_SPECS[name]
+        # The registry's axes give the same shape (the contribution rows: the selected joints).
+        assert (5, *[J if (a == "joint" and name in jl.CONTRIBUTION_OUTPUTS) else size[a] for a in axes]) == shape, name
+        assert unit and doc
+    assert chain.mass_matrix(s.theta).shape == (5, n, n)
+    assert chain.moment_arms(s.theta).shape == (5, n, m)
+    assert chain.forward_dynamics(s.theta, s.theta_dot).theta_ddot.shape == (5, n)
+    assert [jl.OUTPUT_SPECS[k][0] for k in ("mass_matrix", "moment_arms", "theta_ddot")] == [
+        ("link", "link"),
+        ("joint", "muscle"),
+        ("link",),
+    ]
 
 
 def test_a_name_outside_the_registry_is_an_attribute_error() -> None:
@@ -53,11 +73,7 @@ def test_a_name_outside_the_registry_is_an_attribute_error() -> None:
     spec = random_spec(rng, 2)
     s = random_samples(rng, spec, 1)
     res = build(spec).inverse_dynamics(s.theta, s.theta_dot, s.theta_ddot)
-    try:
+    with pytest.raises(AttributeError, match="joint_torques"):
         res.joint_torques  # noqa: B018
-    except AttributeError as e:
-        assert "joint_torques" in str(e)
-    else:
-        raise AssertionError("no AttributeError")
     # mass_matrix is in the registry but is not an output of inverse dynamics.
     assert not hasattr(res, "mass_matrix")

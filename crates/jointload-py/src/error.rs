@@ -26,7 +26,7 @@ pyo3::create_exception!(
     jointload,
     ModelError,
     JointloadError,
-    "The chain description is not a valid model (raised when the chain is built)."
+    "The chain is not a valid model for what is asked: a bad description (raised when the chain is built), or a mass matrix that is singular (raised by mass_matrix and forward_dynamics)."
 );
 pyo3::create_exception!(jointload, ShapeError, JointloadError, "An input array has the wrong shape.");
 pyo3::create_exception!(

@@ -46,6 +46,15 @@ pub fn output_names() -> Vec<&'static str> {
     INVERSE_DYNAMICS.iter().map(|o| o.name()).collect()
 }
 
+/// How many outputs inverse dynamics has.
+const ID: usize = INVERSE_DYNAMICS.len();
+
+/// The position of an inverse-dynamics output in [`INVERSE_DYNAMICS`] (and in the flags of
+/// `outputs=` and the arrays of `out=`).
+fn id_position(o: Output) -> usize {
+    INVERSE_DYNAMICS.iter().position(|&x| x == o).unwrap_or(ID)
+}
+
 /// The argument named in errors about an out= array.
 fn out_argument(o: Output) -> String {
     format!("out[{:?}]", o.name())
@@ -72,9 +81,9 @@ pub struct Arguments<'a, 'py> {
 
 /// `outputs=`: None (all of them), one name, or an iterable of names of [`output_names`]
 /// (flags in the order of [`INVERSE_DYNAMICS`]).
-fn parse_outputs(outputs: Option<&Bound<'_, PyAny>>) -> PyResult<[bool; 8]> {
-    let Some(obj) = outputs.filter(|o| !o.is_none()) else { return Ok([true; 8]) };
-    let mut selected = [false; 8];
+fn parse_outputs(outputs: Option<&Bound<'_, PyAny>>) -> PyResult<[bool; ID]> {
+    let Some(obj) = outputs.filter(|o| !o.is_none()) else { return Ok([true; ID]) };
+    let mut selected = [false; ID];
     let names = output_names();
     let mut add = |item: &Bound<'_, PyAny>| -> PyResult<()> {
         let name = item.cast::<PyString>().map_err(|_| {
@@ -115,9 +124,9 @@ fn parse_outputs(outputs: Option<&Bound<'_, PyAny>>) -> PyResult<[bool; 8]> {
 /// here; their shapes are checked against the batch by the caller.
 fn parse_out<'py>(
     out: Option<&Bound<'py, PyAny>>,
-    selected: &[bool; 8],
-) -> PyResult<[Option<Bound<'py, PyArrayDyn<f64>>>; 8]> {
-    let mut arrays: [Option<Bound<'py, PyArrayDyn<f64>>>; 8] = Default::default();
+    selected: &[bool; ID],
+) -> PyResult<[Option<Bound<'py, PyArrayDyn<f64>>>; ID]> {
+    let mut arrays: [Option<Bound<'py, PyArrayDyn<f64>>>; ID] = Default::default();
     let Some(obj) = out.filter(|o| !o.is_none()) else { return Ok(arrays) };
     let map = obj.cast::<pyo3::types::PyMapping>().map_err(|_| {
         PyTypeError::new_err(format!(
@@ -311,8 +320,9 @@ pub fn inverse_dynamics<'py>(
     // only link-frame data is the caller's own out= joint_force, the result refers to the
     // theta the call read, as it refers to that array; otherwise it keeps a copy. The copy is
     // a numpy array like the outputs (large ones get huge pages: fewer page faults than a Vec).
-    let needs_theta = selected[1] || joints.is_some();
-    let by_reference = needs_theta && given[1].is_some() && joints.is_none();
+    let jf = id_position(Output::JointForce);
+    let needs_theta = selected[jf] || joints.is_some();
+    let by_reference = needs_theta && given[jf].is_some() && joints.is_none();
     let snapshot = if needs_theta && !by_reference {
         Some(zeros(py, theta.shape(), "theta (the result's copy)", &no_hint)?)
     } else {
@@ -357,7 +367,7 @@ pub fn inverse_dynamics<'py>(
     PyInverseDynamics::new(py, arrays, joints, batch, angles, Arc::clone(chain), formulation)
 }
 
-/// The outputs of `Chain.inverse_dynamics` for a batch (SPEC §3), as float64 arrays with
+/// The outputs of `Chain.inverse_dynamics` for a batch, as float64 arrays with
 /// theta's batch shape `...` in front: read-only, except those the caller gave with out=,
 /// which are the caller's own arrays. Joint k is stored at index k-1.
 ///

@@ -693,7 +693,7 @@ impl PyChain {
     /// proximal to the joint for the joint force).
     ///
     /// contributions: True also splits joint_torque, joint_force and muscle_torque into the
-    /// exact part of each source (result.sources, in the SPEC's order: gravity of the base and
+    /// exact part of each source (result.sources, in this order: gravity of the base and
     /// of each link, each contact, each muscle, each link's angular acceleration, each link's
     /// angular velocity, the base acceleration), in the same call and formulation:
     /// joint_torque_contributions (..., J, S), joint_force_contributions (..., J, S, 2),
@@ -740,7 +740,7 @@ impl PyChain {
         contact_point_frame = "link", contact_moments = None, base_acceleration = None, formulation = "distal",
         contributions = false, joints = None, outputs = None, out = None, threads = None
     ))]
-    #[allow(clippy::too_many_arguments)] // The keyword arguments of SPEC §4, one Rust argument each.
+    #[allow(clippy::too_many_arguments)] // The keyword arguments of inverse dynamics, one Rust argument each.
     fn inverse_dynamics<'py>(
         &self,
         py: Python<'py>,
@@ -780,7 +780,8 @@ impl PyChain {
         crate::inverse_dynamics::inverse_dynamics(py, &self.inner, &args)
     }
 
-    /// The mass matrix of every sample: (..., n, n), symmetric positive definite.
+    /// The mass matrix of every sample: (..., n, n), symmetric positive semi-definite (definite
+    /// except in the singular postures described below).
     ///
     /// theta: (..., n) absolute link angles (rad), any batch shape. coordinates="absolute"
     /// (default): the matrix M of the kinetic energy T = 1/2 theta_dot^T M theta_dot in the
@@ -836,7 +837,9 @@ impl PyChain {
     /// joint_torque; in particular, without muscle forces,
     /// forward_dynamics(theta, theta_dot, inverse_dynamics(theta, theta_dot, a).joint_torque)
     /// gives back a. Computed as M theta_ddot = Q - h with the mass matrix M and the
-    /// inverse dynamics at theta_ddot = 0 (distal form), one Cholesky solve per sample.
+    /// inverse dynamics at theta_ddot = 0 (distal form) and, per sample, an O(n) Cholesky
+    /// solve of the chain's mass matrix, whose structure lets it be factored without being
+    /// formed.
     ///
     /// Raises ModelError for a chain whose mass matrix is singular (see mass_matrix), or for
     /// the first sample in a posture where it is; ShapeError and InputError as

@@ -18,7 +18,7 @@
 //! Every source other than a muscle is a set of loads on the bodies. Two shapes cover all of
 //! them, and each entry is computed directly, in O(1), from per-sample suffix sums:
 //!
-//! * a **single-body load** — a force $\vec D$ (in the sense of the engine's
+//! * a **single-body load** — a force $\vec D$ (in the sense of the body loads'
 //!   $\vec D_i = m_i \vec a_{C_i} - m_i \vec g - \vec R_i$) and an own moment $M$ about $J_b$ on
 //!   body b: a weight, a contact, the own-link part of a θ̈_i or θ̇_i² term, the base's part of
 //!   the base acceleration. At joint k (Eqs. 9, 23 and 10, 24 with one load):
@@ -60,17 +60,19 @@
 //! operations for four samples; for large batches the cost is that of writing the outputs.
 //!
 //! The contributions of a joint add up to its total to rounding (the order of the additions
-//! differs from the engine's). A sample with a NaN or an infinity among its inputs has NaN in
+//! differs from inverse dynamics'). A sample with a NaN or an infinity among its inputs has NaN in
 //! every entry.
 
-use crate::error::{Error, Result};
-use crate::inputs::{Formulation, Inputs, Options, PointFrame};
+use crate::error::{earliest, Error, Result};
+use crate::inputs::{Formulation, Inputs, Options};
+use crate::kernel::{run_block, BlockKernel, LaneScratch};
 use crate::lanes::{Isa, Lane, F, V};
 use crate::model::Chain;
 use crate::outputs::{Buffers, Dims, Output, CONTRIBUTIONS};
 use crate::stages::kinematics::offset;
-use crate::stages::muscles::{coincident, COINCIDENT_TOLERANCE};
-use crate::stages::{body_loads, gather, world, Workspace};
+use crate::stages::mass_matrix::suffix_masses;
+use crate::stages::muscles::{self, coincident, COINCIDENT_TOLERANCE};
+use crate::stages::{body_loads, gather, Workspace};
 
 /// One source of joint load.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -223,12 +225,14 @@ pub fn contributions_into(
     let joints = select_joints(chain, joints)?;
     let dims = dims(chain, joints.len());
     out.check(big_n, &dims, &CONTRIBUTIONS, "the contributions")?;
-    let n = chain.n_links();
-    let mut mu = vec![0.0; n + 2];
-    for p in (1..=n).rev() {
-        mu[p] = mu[p + 1] + chain.masses()[p];
-    }
-    let kernel = Kernel { chain, inputs: *inputs, formulation: options.formulation, joints: &joints, dims, mu };
+    let kernel = Kernel {
+        chain,
+        inputs: *inputs,
+        formulation: options.formulation,
+        joints: &joints,
+        dims,
+        mu: suffix_masses(chain),
+    };
     let isa = Isa::detect();
     crate::par::run(
         big_n,
@@ -236,8 +240,8 @@ pub fn contributions_into(
         options.parallelism,
         &dims,
         out,
-        || Scratch::new(chain, dims.sources),
-        |sc, a, b, o| sc.run(&kernel, isa, a, b, o),
+        || Lanes::<F>::new(chain, dims.sources),
+        |sc, a, b, o| run_block(&kernel, isa, sc, a, b, o),
     )
 }
 
@@ -279,60 +283,10 @@ impl<L: Lane> Lanes<L> {
     }
 }
 
-/// The vectorised scratch (blocks of [`LANES`] samples).
-type Scratch = Lanes<F>;
-
-impl Scratch {
-    /// Samples `start..end` into `out`, with the instruction set `isa`.
-    fn run(&mut self, k: &Kernel<'_>, isa: Isa, start: usize, end: usize, out: Buffers<'_>) -> Result<()> {
-        match isa.supported_or_baseline() {
-            // SAFETY: the CPU was detected to support the instruction set.
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => unsafe { self.run_avx512(k, start, end, out) },
-            // SAFETY: as above.
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => unsafe { self.run_avx2(k, start, end, out) },
-            _ => self.run_lanes(k, start, end, out),
-        }
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    unsafe fn run_avx512(&mut self, k: &Kernel<'_>, start: usize, end: usize, out: Buffers<'_>) -> Result<()> {
-        self.run_lanes(k, start, end, out)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn run_avx2(&mut self, k: &Kernel<'_>, start: usize, end: usize, out: Buffers<'_>) -> Result<()> {
-        self.run_lanes(k, start, end, out)
-    }
-}
-
-impl<L: Lane> Lanes<L> {
+impl<L: Lane> LaneScratch<L> for Lanes<L> {
     #[inline(always)]
-    fn run_lanes(&mut self, k: &Kernel<'_>, start: usize, end: usize, mut out: Buffers<'_>) -> Result<()> {
-        let mut first = None;
-        let mut s0 = start;
-        while s0 < end {
-            let valid = L::WIDTH.min(end - s0);
-            let r = match k.formulation {
-                Formulation::Distal => k.block::<L, true>(self, s0, valid, s0 - start, &mut out),
-                Formulation::Proximal => k.block::<L, false>(self, s0, valid, s0 - start, &mut out),
-            };
-            if let (Err(e), None) = (r, &first) {
-                first = Some(e);
-            }
-            if self.ws.bad.any_nan() {
-                for lane in 0..valid {
-                    if self.ws.bad.get(lane).is_nan() {
-                        out.fill_nan(s0 - start + lane, &k.dims);
-                    }
-                }
-            }
-            s0 += L::WIDTH;
-        }
-        first.map_or(Ok(()), Err)
+    fn bad(&self) -> L {
+        self.ws.bad
     }
 }
 
@@ -342,8 +296,29 @@ struct Kernel<'a> {
     formulation: Formulation,
     joints: &'a [usize],
     dims: Dims,
-    /// Suffix masses μ_p = Σ_{j ≥ p} m_j, p = 1..=n+1.
+    /// Suffix masses μ_p = Σ_{j ≥ p} m_j (p = 1..=n+1 are used).
     mu: Vec<f64>,
+}
+
+impl BlockKernel for Kernel<'_> {
+    type Scratch<L: Lane> = Lanes<L>;
+    fn dims(&self) -> Dims {
+        self.dims
+    }
+    #[inline(always)]
+    fn block<L: Lane>(
+        &self,
+        sc: &mut Lanes<L>,
+        s0: usize,
+        valid: usize,
+        o0: usize,
+        out: &mut Buffers<'_>,
+    ) -> Result<()> {
+        match self.formulation {
+            Formulation::Distal => self.rows::<L, true>(sc, s0, valid, o0, out),
+            Formulation::Proximal => self.rows::<L, false>(sc, s0, valid, o0, out),
+        }
+    }
 }
 
 impl Kernel<'_> {
@@ -387,7 +362,7 @@ impl Kernel<'_> {
     // Loops over body numbers read like the paper's sums.
     #[allow(clippy::needless_range_loop)]
     #[inline(always)]
-    fn block<L: Lane, const DISTAL: bool>(
+    fn rows<L: Lane, const DISTAL: bool>(
         &self,
         sc: &mut Lanes<L>,
         s0: usize,
@@ -419,44 +394,21 @@ impl Kernel<'_> {
         }
         let nc = ch.n_contacts();
         for c in 0..nc {
-            let b = ch.contact_bodies()[c];
-            let f = match inp.contact_forces {
-                Some(f) => V {
-                    x: gather(&mut bad, f, s0, valid, 2 * nc, 2 * c),
-                    y: gather(&mut bad, f, s0, valid, 2 * nc, 2 * c + 1),
-                },
-                None => V::zero(),
-            };
-            let free = inp.contact_moments.map_or(L::zero(), |m| gather(&mut bad, m, s0, valid, nc, c));
-            let p = match inp.contact_points {
-                Some(p) => {
-                    let q = V {
-                        x: gather(&mut bad, p, s0, valid, 2 * nc, 2 * c),
-                        y: gather(&mut bad, p, s0, valid, 2 * nc, 2 * c + 1),
-                    };
-                    match inp.contact_point_frame {
-                        PointFrame::Link => world(u, j, b, q),
-                        PointFrame::World => q,
-                    }
-                }
-                None => world(u, j, b, V::splat(ch.contact_points()[c])),
-            };
-            sc.cf[c] = (f.neg(), -(p.sub(j[b]).cross(f) + free));
+            let (_, f, moment) = body_loads::contact(u, j, ch, inp, c, s0, valid, &mut bad);
+            sc.cf[c] = (f.neg(), -moment);
         }
         let mut err = Ok(());
         let nm = ch.n_muscles();
         for (mi, m) in ch.muscles().iter().enumerate() {
             let t = inp.muscle_forces.map_or(L::zero(), |t| gather(&mut bad, t, s0, valid, nm, mi));
-            let pd = world(u, j, m.distal, V::splat(m.distal_point));
-            let d = world(u, j, m.proximal, V::splat(m.proximal_point)).sub(pd);
-            let len = (d.x * d.x + d.y * d.y).sqrt();
+            let (d, len, pd) = muscles::line(u, j, m);
             let mut f = d.scale(t / len);
             for lane in 0..L::WIDTH {
                 // No tension: no force (an exact zero); coincident attachments: reported, and
                 // no force where the line of action is undefined.
                 if t.get(lane) == 0.0 || len.get(lane) <= COINCIDENT_TOLERANCE {
-                    if t.get(lane) != 0.0 && err.is_ok() && lane < valid {
-                        err = Err(coincident(ch, s0 + lane, mi, len.get(lane)));
+                    if t.get(lane) != 0.0 && lane < valid {
+                        err = earliest(err, Err(coincident(ch, s0 + lane, mi, len.get(lane))));
                     }
                     f.x.set(lane, 0.0);
                     f.y.set(lane, 0.0);

@@ -64,8 +64,8 @@
 //! forward dynamics reports the first such sample (its pivot falls below
 //! [`PIVOT_TOLERANCE`](crate::stages::mass_matrix::PIVOT_TOLERANCE) of its diagonal entry).
 
-use crate::error::{Error, Extent, Result};
-use crate::inputs::{Inputs, Parallelism, Uses};
+use crate::error::{earliest, Result};
+use crate::inputs::{samples_in, Inputs, Parallelism, Uses};
 use crate::kernel::{run_block, BlockKernel};
 use crate::lanes::{Isa, Lane, F};
 use crate::model::Chain;
@@ -86,21 +86,8 @@ pub enum Coordinates {
     Relative,
 }
 
-fn n_samples(chain: &Chain, theta: &[f64]) -> Result<usize> {
-    let n = chain.n_links();
-    if theta.len() % n != 0 {
-        return Err(Error::shape(
-            "theta",
-            Extent::MultipleOf(n),
-            Extent::Values(theta.len()),
-            format!("samples x {n} links"),
-        ));
-    }
-    Ok(theta.len() / n)
-}
-
 /// Run `kernel` over the batch into the one output `output`.
-fn drive<K: BlockKernel>(
+fn drive<K: BlockKernel<Scratch<F> = Workspace<F>>>(
     chain: &Chain,
     kernel: &K,
     big_n: usize,
@@ -132,6 +119,7 @@ struct MassMatrixKernel<'a> {
 }
 
 impl BlockKernel for MassMatrixKernel<'_> {
+    type Scratch<L: Lane> = Workspace<L>;
     fn dims(&self) -> Dims {
         Dims::of(self.chain)
     }
@@ -173,7 +161,7 @@ pub fn mass_matrix_into(
     parallelism: Parallelism,
     out: &mut [f64],
 ) -> Result<()> {
-    let big_n = n_samples(chain, theta)?;
+    let big_n = samples_in(chain, theta)?;
     mm::check_model(chain)?;
     let kernel = MassMatrixKernel { chain, theta, mu: mm::suffix_masses(chain), coordinates };
     drive(chain, &kernel, big_n, Output::MassMatrix, "the mass matrix", parallelism, out)
@@ -198,7 +186,7 @@ pub fn mass_matrix(
     coordinates: Coordinates,
     parallelism: Parallelism,
 ) -> Result<Vec<f64>> {
-    let big_n = n_samples(chain, theta)?;
+    let big_n = samples_in(chain, theta)?;
     let n = chain.n_links();
     let mut out = vec![0.0; big_n * n * n];
     mass_matrix_into(chain, theta, coordinates, parallelism, &mut out)?;
@@ -211,6 +199,7 @@ struct MomentArmsKernel<'a> {
 }
 
 impl BlockKernel for MomentArmsKernel<'_> {
+    type Scratch<L: Lane> = Workspace<L>;
     fn dims(&self) -> Dims {
         Dims::of(self.chain)
     }
@@ -241,14 +230,14 @@ impl BlockKernel for MomentArmsKernel<'_> {
 /// A muscle whose attachment points coincide in some sample has no line of action there:
 /// [`Error::CoincidentAttachments`] for the first such sample (its moment arms are 0 in it).
 pub fn moment_arms_into(chain: &Chain, theta: &[f64], parallelism: Parallelism, out: &mut [f64]) -> Result<()> {
-    let big_n = n_samples(chain, theta)?;
+    let big_n = samples_in(chain, theta)?;
     let kernel = MomentArmsKernel { chain, theta };
     drive(chain, &kernel, big_n, Output::MomentArms, "the moment arms", parallelism, out)
 }
 
 /// [`moment_arms_into`], returning the `N × n × M` moment arms.
 pub fn moment_arms(chain: &Chain, theta: &[f64], parallelism: Parallelism) -> Result<Vec<f64>> {
-    let big_n = n_samples(chain, theta)?;
+    let big_n = samples_in(chain, theta)?;
     let mut out = vec![0.0; big_n * chain.n_links() * chain.n_muscles()];
     moment_arms_into(chain, theta, parallelism, &mut out)?;
     Ok(out)
@@ -261,6 +250,7 @@ struct ForwardKernel<'c, 'i> {
 }
 
 impl BlockKernel for ForwardKernel<'_, '_> {
+    type Scratch<L: Lane> = Workspace<L>;
     fn dims(&self) -> Dims {
         Dims::of(self.chain)
     }
@@ -291,7 +281,7 @@ impl BlockKernel for ForwardKernel<'_, '_> {
         if has_contacts {
             body_loads::contacts(ws, ch, inp, s0, valid, &mut bad);
         }
-        let mut err = muscles::spanning_loads(ws, ch, inp.muscle_forces, s0, valid, &mut bad);
+        let err = muscles::spanning_loads(ws, ch, inp.muscle_forces, s0, valid, &mut bad);
         joint_loads::joint_loads(ws, ch.lengths(), n, crate::inputs::Formulation::Distal);
         ws.bad = bad;
         // Q_k = x_k − x_{k+1} of x_k = τ^a_k + τ^M_k − τ⁰_k (x_{n+1} = 0).
@@ -300,10 +290,7 @@ impl BlockKernel for ForwardKernel<'_, '_> {
         for k in 1..=n {
             rhs[k - 1] = x(k) - x(k + 1);
         }
-        let solve = mm::solve_chain(ws, ch, &self.mu, s0, valid);
-        if err.is_ok() {
-            err = solve;
-        }
+        let err = earliest(err, mm::solve_chain(ws, ch, &self.mu, s0, valid));
         if let Some(b) = out.get_mut(Output::ThetaDdot) {
             let x = &ws.rhs;
             L::store_rows(b, o0, valid, n, 0, n, |k| x[k]);

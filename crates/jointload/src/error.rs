@@ -292,5 +292,21 @@ impl Error {
     }
 }
 
+/// Of two results, the error of the earlier sample (errors without a sample come last; of
+/// two about the same sample, the first). Batched algorithms report this one.
+pub fn earliest(a: Result<()>, b: Result<()>) -> Result<()> {
+    match (a, b) {
+        (Ok(()), r) | (r, Ok(())) => r,
+        (Err(x), Err(y)) => {
+            let s = |e: &Error| e.sample().unwrap_or(usize::MAX);
+            if s(&y) < s(&x) {
+                Err(y)
+            } else {
+                Err(x)
+            }
+        }
+    }
+}
+
 /// Result alias of the crate.
 pub type Result<T, E = Error> = std::result::Result<T, E>;

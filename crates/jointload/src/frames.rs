@@ -68,15 +68,7 @@ pub fn resolve_joint_forces(
     out: &mut [f64],
 ) -> Result<()> {
     let n = chain.n_links();
-    if theta.len() % n != 0 {
-        return Err(Error::shape(
-            "theta",
-            Extent::MultipleOf(n),
-            Extent::Values(theta.len()),
-            format!("samples x {n} links"),
-        ));
-    }
-    let big_n = theta.len() / n;
+    let big_n = crate::inputs::samples_in(chain, theta)?;
     if let Some(&bad) = joints.iter().find(|&&k| k == 0 || k > n) {
         return Err(Error::InvalidOption {
             argument: "joints".into(),

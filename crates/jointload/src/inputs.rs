@@ -12,6 +12,21 @@
 use crate::error::{Error, Extent, Result};
 use crate::model::Chain;
 
+/// The number of samples in `theta` (`N × n` absolute angles), checking that it holds a whole
+/// number of them.
+pub fn samples_in(chain: &Chain, theta: &[f64]) -> Result<usize> {
+    let n = chain.n_links();
+    if theta.len() % n != 0 {
+        return Err(Error::shape(
+            "theta",
+            Extent::MultipleOf(n),
+            Extent::Values(theta.len()),
+            format!("samples x {n} links"),
+        ));
+    }
+    Ok(theta.len() / n)
+}
+
 /// Which of the paper's two data sets the joint loads are computed from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -146,16 +161,7 @@ impl<'a> Inputs<'a> {
 
     /// Number of samples, checking that `theta` holds a whole number of them.
     pub fn n_samples(&self, chain: &Chain) -> Result<usize> {
-        let n = chain.n_links();
-        if self.theta.len() % n != 0 {
-            return Err(Error::shape(
-                "theta",
-                Extent::MultipleOf(n),
-                Extent::Values(self.theta.len()),
-                format!("samples x {n} links"),
-            ));
-        }
-        Ok(self.theta.len() / n)
+        samples_in(chain, self.theta)
     }
 
     /// Check every shape against the chain, the inputs against what `uses` says the

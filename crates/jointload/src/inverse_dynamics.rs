@@ -81,6 +81,7 @@ impl<'c, 'i> Kernel<'c, 'i> {
 }
 
 impl BlockKernel for Kernel<'_, '_> {
+    type Scratch<L: Lane> = Workspace<L>;
     fn dims(&self) -> Dims {
         Dims::of(self.chain)
     }
@@ -188,7 +189,8 @@ impl std::ops::DerefMut for ReusedScratch {
 ///
 /// Shapes and tensions are checked before anything is written. A muscle whose attachment
 /// points coincide in some sample is reported (the first such sample) after the batch ran;
-/// the buffers then hold partial results.
+/// the buffers then hold the whole batch, that muscle adding nothing where it has no line of
+/// action.
 pub fn inverse_dynamics_into(chain: &Chain, inputs: &Inputs<'_>, options: &Options, out: Buffers<'_>) -> Result<()> {
     let big_n = inputs.validate(chain)?;
     let dims = Dims::of(chain);

@@ -12,15 +12,31 @@ use crate::lanes::{Isa, Lane, F};
 use crate::outputs::{Buffers, Dims};
 use crate::stages::Workspace;
 
+/// The per-worker scratch of a block kernel: the stages' [`Workspace`], or one that holds it.
+pub trait LaneScratch<L: Lane> {
+    /// 0 in a lane of the last block whose inputs were all finite, NaN otherwise.
+    fn bad(&self) -> L;
+}
+
+impl<L: Lane> LaneScratch<L> for Workspace<L> {
+    #[inline(always)]
+    fn bad(&self) -> L {
+        self.bad
+    }
+}
+
 /// One algorithm's evaluation of a block of samples.
 pub trait BlockKernel: Sync {
+    /// Its per-worker scratch for lanes `L`.
+    type Scratch<L: Lane>: LaneScratch<L>;
     /// The sizes of the outputs' axes.
     fn dims(&self) -> Dims;
-    /// Evaluate samples `s0..s0 + valid` and write them at local sample `o0` of `out`; set
-    /// `ws.bad` (NaN in a lane with a non-finite input). Returns the first error of the block.
+    /// Evaluate samples `s0..s0 + valid` and write them at local sample `o0` of `out`; record
+    /// which lanes had a non-finite input ([`LaneScratch::bad`]). Returns the error of the
+    /// block's earliest failing sample.
     fn block<L: Lane>(
         &self,
-        ws: &mut Workspace<L>,
+        sc: &mut Self::Scratch<L>,
         s0: usize,
         valid: usize,
         o0: usize,
@@ -32,7 +48,7 @@ pub trait BlockKernel: Sync {
 #[inline(always)]
 pub fn run_lanes<K: BlockKernel, L: Lane>(
     k: &K,
-    ws: &mut Workspace<L>,
+    ws: &mut K::Scratch<L>,
     start: usize,
     end: usize,
     mut out: Buffers<'_>,
@@ -45,9 +61,10 @@ pub fn run_lanes<K: BlockKernel, L: Lane>(
         if let (Err(e), None) = (k.block(ws, s0, valid, s0 - start, &mut out), &first) {
             first = Some(e);
         }
-        if ws.bad.any_nan() {
+        let bad = ws.bad();
+        if bad.any_nan() {
             for lane in 0..valid {
-                if ws.bad.get(lane).is_nan() {
+                if bad.get(lane).is_nan() {
                     out.fill_nan(s0 - start + lane, &dims);
                 }
             }
@@ -62,7 +79,7 @@ pub fn run_lanes<K: BlockKernel, L: Lane>(
 pub fn run_block<K: BlockKernel>(
     k: &K,
     isa: Isa,
-    ws: &mut Workspace<F>,
+    ws: &mut K::Scratch<F>,
     start: usize,
     end: usize,
     out: Buffers<'_>,
@@ -82,7 +99,7 @@ pub fn run_block<K: BlockKernel>(
 #[target_feature(enable = "avx512f")]
 unsafe fn avx512<K: BlockKernel>(
     k: &K,
-    ws: &mut Workspace<F>,
+    ws: &mut K::Scratch<F>,
     start: usize,
     end: usize,
     out: Buffers<'_>,
@@ -92,6 +109,12 @@ unsafe fn avx512<K: BlockKernel>(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn avx2<K: BlockKernel>(k: &K, ws: &mut Workspace<F>, start: usize, end: usize, out: Buffers<'_>) -> Result<()> {
+unsafe fn avx2<K: BlockKernel>(
+    k: &K,
+    ws: &mut K::Scratch<F>,
+    start: usize,
+    end: usize,
+    out: Buffers<'_>,
+) -> Result<()> {
     run_lanes(k, ws, start, end, out)
 }

@@ -19,6 +19,8 @@ use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
 /// Samples per block.
 pub const LANES: usize = 4;
+// The row transposes of `impl Lane for F` are written out for four rows.
+const _: () = assert!(LANES == 4, "F's load_rows and store_* are written for 4 lanes");
 
 /// One value per lane.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -65,7 +65,7 @@
 //! algorithm is declared once in the [`outputs`] registry, and every batched algorithm runs on
 //! one driver, [`par`] (chunks, threads, per-worker scratch, the first error). The [`paper`]
 //! module holds literal, per-sample transcriptions of the numbered equations with the paper's
-//! index ranges; it is slow (Θ(n³)) and serves as the reference the tests hold the engine to.
+//! index ranges; it is slow (Θ(n³)) and serves as the reference the tests hold the stages to.
 //! [`frames`] resolves joint forces into compression and shear.
 //!
 //! ## Example

@@ -128,7 +128,7 @@ registry! {
     MuscleTorqueContributions "muscle_torque_contributions" [SelectedJoint, Muscle] "N·m"
         "Each muscle's part of muscle_torque at the selected joints.";
     MassMatrix "mass_matrix" [Link, Link] "kg·m²"
-        "M: the matrix of the kinetic energy ½ θ̇ᵀ M θ̇ (absolute angles), symmetric positive definite; its entries are the θ̈ coefficients of Eqs. 17–21.";
+        "M: the matrix of the kinetic energy ½ θ̇ᵀ M θ̇ (absolute angles), symmetric positive semi-definite (definite unless some motion moves no mass); in relative joint angles with `Coordinates::Relative`, Tᵀ M T. Its entries are the θ̈ coefficients of Eqs. 17–21.";
     MomentArms "moment_arms" [Joint, Muscle] "m"
         "R_km = ∂τ^M_k/∂T_m: the moment about J_k of a unit tension of muscle m (Eq. 22 per unit tension); exactly 0 where m does not span k.";
     ThetaDdot "theta_ddot" [Link] "rad/s²"

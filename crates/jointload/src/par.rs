@@ -4,12 +4,12 @@
 //! evaluates samples `start..end` into buffers holding exactly those samples. [`run`] checks
 //! nothing of the physics: it cuts the [`Buffers`] into chunks by the registry's per-sample
 //! sizes, runs the kernel on the threads the [`Parallelism`] asks for (the calling thread for
-//! small batches), with one scratch per worker, and reports the error of the earliest sample
+//! small batches), with one scratch per work split (rayon's `map_init`), and reports the error of the earliest sample
 //! when several chunks fail. Parallelism is explicit: `Sequential` never touches a pool.
 
 use rayon::prelude::*;
 
-use crate::error::{Error, Result};
+use crate::error::{earliest, Error, Result};
 use crate::inputs::Parallelism;
 use crate::outputs::{Buffers, Dims};
 
@@ -54,21 +54,6 @@ pub fn pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> {
     Ok(p)
 }
 
-/// Of two results, the error of the earlier sample (errors without a sample come last).
-pub fn first_error(a: Result<()>, b: Result<()>) -> Result<()> {
-    match (a, b) {
-        (Ok(()), r) | (r, Ok(())) => r,
-        (Err(x), Err(y)) => {
-            let s = |e: &Error| e.sample().unwrap_or(usize::MAX);
-            if s(&y) < s(&x) {
-                Err(y)
-            } else {
-                Err(x)
-            }
-        }
-    }
-}
-
 /// Run `kernel` over samples `0..n_samples` in chunks of `chunk` samples (a multiple of the
 /// SIMD block), writing `out`, whose buffers the caller has checked hold `n_samples` samples
 /// of the sizes `dims` gives.
@@ -103,7 +88,7 @@ where
         chunks
             .into_par_iter()
             .map_init(&scratch, |sc, (start, len, o)| kernel(sc, start, start + len, o))
-            .reduce(|| Ok(()), first_error)
+            .reduce(|| Ok(()), earliest)
     };
     match parallelism {
         Parallelism::Threads(t) => pool(t)?.install(work),

@@ -187,15 +187,7 @@ pub fn contributions_table(
 ) -> Result<Table> {
     let n = chain.n_links();
     let Arrays { theta, joints, contributions, total } = *arrays;
-    if theta.len() % n != 0 {
-        return Err(Error::shape(
-            "theta",
-            Extent::MultipleOf(n),
-            Extent::Values(theta.len()),
-            format!("samples x {n} links"),
-        ));
-    }
-    let big_n = theta.len() / n;
+    let big_n = crate::inputs::samples_in(chain, theta)?;
     let nj = joints.len();
     let Some(&k) = joints.get(row) else {
         return Err(Error::InvalidOption {

@@ -91,37 +91,56 @@ pub fn has_contacts(inputs: &Inputs<'_>) -> bool {
     inputs.contact_forces.is_some() || inputs.contact_moments.is_some() || inputs.contact_points.is_some()
 }
 
-/// The contacts' forces into `d` and their moments about $J_b$ into `m_own`. Contact points
-/// are read whenever they are given, so that a non-finite one is seen. Needs `j`.
+/// Contact `c`'s load in the block: its body b, its world-frame force R and the moment of
+/// the contact about $J_b$, $(\vec{J_bP_c}\times\vec R)\cdot\hat k + C_c$ (force at its
+/// point, plus its free moment). Reads the force, the free moment and the point of the
+/// inputs when given (so that a non-finite one is seen), else zero and the model's point.
+/// Needs `u` and `j`.
+// The block's geometry, the model, the inputs, which contact, which samples and the
+// non-finite accumulator: each argument is one thing the load is read from.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn contact<L: Lane>(
+    u: &[V<L>],
+    j: &[V<L>],
+    chain: &Chain,
+    inp: &Inputs<'_>,
+    c: usize,
+    s0: usize,
+    valid: usize,
+    bad: &mut L,
+) -> (usize, V<L>, L) {
+    let nc = chain.n_contacts();
+    let b = chain.contact_bodies()[c];
+    let r = match inp.contact_forces {
+        Some(f) => V { x: gather(bad, f, s0, valid, 2 * nc, 2 * c), y: gather(bad, f, s0, valid, 2 * nc, 2 * c + 1) },
+        None => V::zero(),
+    };
+    let free = match inp.contact_moments {
+        Some(mm) => gather(bad, mm, s0, valid, nc, c),
+        None => L::zero(),
+    };
+    let p = match inp.contact_points {
+        Some(p) => {
+            let q = V { x: gather(bad, p, s0, valid, 2 * nc, 2 * c), y: gather(bad, p, s0, valid, 2 * nc, 2 * c + 1) };
+            match inp.contact_point_frame {
+                PointFrame::Link => world(u, j, b, q),
+                PointFrame::World => q,
+            }
+        }
+        None => world(u, j, b, V::splat(chain.contact_points()[c])),
+    };
+    (b, r, p.sub(j[b]).cross(r) + free)
+}
+
+/// The contacts' forces into `d` and their moments about $J_b$ into `m_own`. Needs `j`.
 #[inline(always)]
 pub fn contacts<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, inp: &Inputs<'_>, s0: usize, valid: usize, bad: &mut L) {
-    let nc = chain.n_contacts();
-    for c in 0..nc {
-        let b = chain.contact_bodies()[c];
-        let r = match inp.contact_forces {
-            Some(f) => {
-                V { x: gather(bad, f, s0, valid, 2 * nc, 2 * c), y: gather(bad, f, s0, valid, 2 * nc, 2 * c + 1) }
-            }
-            None => V::zero(),
-        };
-        let moment = match inp.contact_moments {
-            Some(mm) => gather(bad, mm, s0, valid, nc, c),
-            None => L::zero(),
-        };
-        let p = match inp.contact_points {
-            Some(p) => {
-                let q =
-                    V { x: gather(bad, p, s0, valid, 2 * nc, 2 * c), y: gather(bad, p, s0, valid, 2 * nc, 2 * c + 1) };
-                match inp.contact_point_frame {
-                    PointFrame::Link => world(&ws.u, &ws.j, b, q),
-                    PointFrame::World => q,
-                }
-            }
-            None => world(&ws.u, &ws.j, b, V::splat(chain.contact_points()[c])),
-        };
+    for c in 0..chain.n_contacts() {
+        let (b, r, moment) = contact(&ws.u, &ws.j, chain, inp, c, s0, valid, bad);
         ws.d[b] = ws.d[b].sub(r);
         if b > 0 {
-            ws.m_own[b] = ws.m_own[b] - (p.sub(ws.j[b]).cross(r) + moment);
+            ws.m_own[b] -= moment;
         }
     }
 }

@@ -38,7 +38,7 @@
 //! by its pivots.
 
 use super::Workspace;
-use crate::error::{Error, Result};
+use crate::error::{earliest, Error, Result};
 use crate::lanes::{Lane, V};
 use crate::model::Chain;
 
@@ -124,8 +124,8 @@ pub fn factor_and_solve<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, s0: usize
             // NaN compares false: a NaN pivot is singular too.
             let positive = s.get(lane) > PIVOT_TOLERANCE * diag.get(lane);
             if !positive {
-                if err.is_ok() && lane < valid && !bad.get(lane).is_nan() {
-                    err = Err(singular_at(chain, k, s0 + lane));
+                if lane < valid && !bad.get(lane).is_nan() {
+                    err = earliest(err, Err(singular_at(chain, k, s0 + lane)));
                 }
                 s.set(lane, f64::NAN);
             }
@@ -184,8 +184,8 @@ pub fn solve_chain<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, mu: &[f64], s0
             // NaN compares false: a NaN pivot is singular too.
             let positive = s.get(lane) > PIVOT_TOLERANCE * diag.get(lane);
             if !positive {
-                if err.is_ok() && lane < valid && !bad.get(lane).is_nan() {
-                    err = Err(singular_at(chain, k - 1, s0 + lane));
+                if lane < valid && !bad.get(lane).is_nan() {
+                    err = earliest(err, Err(singular_at(chain, k - 1, s0 + lane)));
                 }
                 s.set(lane, f64::NAN);
             }
@@ -235,15 +235,5 @@ pub fn to_relative<L: Lane>(mm: &mut [L], n: usize) {
             let x = mm[a * n + b] + mm[(a + 1) * n + b];
             mm[a * n + b] = x;
         }
-    }
-}
-
-/// The generalised forces of joint torques: $Q_k = \tau_k - \tau_{k+1}$ ($\tau_{n+1} = 0$),
-/// for `tau[1..=n]`, into `q[0..n]`.
-#[inline(always)]
-pub fn generalised_forces<L: Lane>(tau: &[L], q: &mut [L], n: usize) {
-    for k in 1..=n {
-        let next = if k < n { tau[k + 1] } else { L::zero() };
-        q[k - 1] = tau[k] - next;
     }
 }

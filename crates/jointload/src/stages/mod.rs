@@ -12,7 +12,8 @@
 //! `L::WIDTH` samples: O(n + M) lane vectors (O(n²) for the mass matrix), allocated once per
 //! worker and reused for every block, small enough to stay in L1 cache. The algorithms
 //! (inverse dynamics, contributions, the mass matrix, moment arms, forward dynamics) are
-//! compositions of these stages; the driver that feeds them blocks is [`crate::par`].
+//! compositions of these stages; [`crate::kernel`] runs a block kernel over a range of
+//! samples and [`crate::par`] cuts a batch into such ranges over threads.
 
 use crate::lanes::{Lane, V};
 use crate::model::Chain;

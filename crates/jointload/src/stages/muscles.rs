@@ -16,7 +16,7 @@
 //! length, α_k the relative angle of joint k).
 
 use super::{gather, world, Workspace};
-use crate::error::{Error, Result};
+use crate::error::{earliest, Error, Result};
 use crate::lanes::{Lane, V};
 use crate::model::Chain;
 
@@ -34,13 +34,14 @@ pub fn coincident(chain: &Chain, sample: usize, muscle: usize, distance: f64) ->
     }
 }
 
-/// The world positions of a muscle's proximal and distal attachments. Needs `u` and `j`.
+/// A muscle's line: the vector from its distal attachment to its proximal one, its length,
+/// and the distal attachment's world position. Needs the link directions `u` and the joint
+/// positions `j`.
 #[inline(always)]
-fn ends<L: Lane>(ws: &Workspace<L>, mu: &crate::model::ResolvedMuscle) -> (V<L>, V<L>) {
-    (
-        world(&ws.u, &ws.j, mu.proximal, V::splat(mu.proximal_point)),
-        world(&ws.u, &ws.j, mu.distal, V::splat(mu.distal_point)),
-    )
+pub fn line<L: Lane>(u: &[V<L>], j: &[V<L>], mu: &crate::model::ResolvedMuscle) -> (V<L>, L, V<L>) {
+    let pd = world(u, j, mu.distal, V::splat(mu.distal_point));
+    let dv = world(u, j, mu.proximal, V::splat(mu.proximal_point)).sub(pd);
+    (dv, (dv.x * dv.x + dv.y * dv.y).sqrt(), pd)
 }
 
 /// Eqs. (12) and (22) for the block's tensions `t` (`N × M`, rows `s0..s0 + valid`) into
@@ -70,17 +71,15 @@ pub fn spanning_loads<L: Lane>(
             continue;
         }
         ws.muscles_dirty = true;
-        let (pp, pd) = ends(ws, mu);
-        let dv = pp.sub(pd);
-        let len = (dv.x * dv.x + dv.y * dv.y).sqrt();
+        let (dv, len, pd) = line(&ws.u, &ws.j, mu);
         let mut scale = tension / len;
         for lane in 0..L::WIDTH {
             if tension.get(lane) == 0.0 {
                 scale.set(lane, 0.0);
             } else if len.get(lane) <= COINCIDENT_TOLERANCE {
                 scale.set(lane, 0.0);
-                if err.is_ok() && lane < valid {
-                    err = Err(coincident(chain, s0 + lane, mi, len.get(lane)));
+                if lane < valid {
+                    err = earliest(err, Err(coincident(chain, s0 + lane, mi, len.get(lane))));
                 }
             }
         }
@@ -100,15 +99,13 @@ pub fn spanning_loads<L: Lane>(
 pub fn lines_of_action<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, s0: usize, valid: usize) -> Result<()> {
     let mut err = Ok(());
     for (mi, mu) in chain.muscles().iter().enumerate() {
-        let (pp, pd) = ends(ws, mu);
-        let dv = pp.sub(pd);
-        let len = (dv.x * dv.x + dv.y * dv.y).sqrt();
+        let (dv, len, pd) = line(&ws.u, &ws.j, mu);
         let mut inv = L::splat(1.0) / len;
         for lane in 0..L::WIDTH {
             if len.get(lane) <= COINCIDENT_TOLERANCE {
                 inv.set(lane, 0.0);
-                if err.is_ok() && lane < valid {
-                    err = Err(coincident(chain, s0 + lane, mi, len.get(lane)));
+                if lane < valid {
+                    err = earliest(err, Err(coincident(chain, s0 + lane, mi, len.get(lane))));
                 }
             }
         }
