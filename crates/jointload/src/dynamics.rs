@@ -59,7 +59,7 @@
 //!
 //! A link with no rotational inertia about its joint (inertia 0, centre of mass on the joint
 //! and nothing distal) makes M singular in every posture: the mass matrix and forward
-//! dynamics refuse such a chain with [`Error::SingularMassMatrix`] (a model error) before
+//! dynamics refuse such a chain with [`Error::SingularMassMatrix`](crate::Error::SingularMassMatrix) (a model error) before
 //! computing anything. A chain of point masses can also be singular in particular postures;
 //! forward dynamics reports the first such sample (its pivot falls below
 //! [`PIVOT_TOLERANCE`](crate::stages::mass_matrix::PIVOT_TOLERANCE) of its diagonal entry).
@@ -228,7 +228,7 @@ impl BlockKernel for MomentArmsKernel<'_> {
 /// The moment arms of every muscle about every joint (`N × n × M`, row-major) into `out`.
 ///
 /// A muscle whose attachment points coincide in some sample has no line of action there:
-/// [`Error::CoincidentAttachments`] for the first such sample (its moment arms are 0 in it).
+/// [`Error::CoincidentAttachments`](crate::Error::CoincidentAttachments) for the first such sample (its moment arms are 0 in it).
 pub fn moment_arms_into(chain: &Chain, theta: &[f64], parallelism: Parallelism, out: &mut [f64]) -> Result<()> {
     let big_n = samples_in(chain, theta)?;
     let kernel = MomentArmsKernel { chain, theta };
@@ -303,7 +303,7 @@ impl BlockKernel for ForwardKernel<'_, '_> {
 /// applied joint torques (`inputs.joint_torque`, default 0) produce, into `out`.
 ///
 /// `inputs` is built with [`Inputs::state`] (no θ̈). Checks as inverse dynamics does (shapes,
-/// tensions), and [`Error::SingularMassMatrix`] for a chain whose mass matrix is singular. A
+/// tensions), and [`Error::SingularMassMatrix`](crate::Error::SingularMassMatrix) for a chain whose mass matrix is singular. A
 /// sample with a non-finite input is NaN.
 pub fn forward_dynamics_into(
     chain: &Chain,
