@@ -16,7 +16,7 @@ use pyo3::types::{PyDict, PyModule};
 
 use jointload::error::{fmt_shape, Extent};
 
-use crate::error::{shape, InputError};
+use crate::error::{passes_through, shape, InputError};
 use crate::model::type_name;
 
 pub(crate) fn numpy(py: Python<'_>) -> PyResult<&Bound<'_, PyModule>> {
@@ -43,8 +43,8 @@ pub(crate) fn as_f64_array<'py>(
     kwargs.set_item("dtype", numpy::dtype::<f64>(py))?;
     kwargs.set_item("order", "C")?;
     let converted = np.call_method("asarray", (obj,), Some(&kwargs)).map_err(|e| {
-        // Running out of memory is not bad input: let it through as it is.
-        if e.is_instance_of::<pyo3::exceptions::PyMemoryError>(py) {
+        // Running out of memory or an interrupt is not bad input: let it through as it is.
+        if passes_through(&e) {
             return e;
         }
         let err = InputError::new_err(format!(

@@ -13,8 +13,8 @@
 //! batch shape (`numpy.unravel_index(sample, batch_shape)` gives the position).
 
 use jointload::{Error, Extent};
-use pyo3::exceptions::PyValueError;
-use pyo3::PyErr;
+use pyo3::exceptions::{PyException, PyMemoryError, PyValueError};
+use pyo3::{PyErr, Python};
 
 pyo3::create_exception!(
     jointload,
@@ -56,6 +56,23 @@ pub fn to_py(err: Error) -> PyErr {
         | Error::InvalidOption { .. }
         | Error::MissingInput { .. }
         | Error::UnusedInput { .. } => InputError::new_err(message),
+    }
+}
+
+/// Whether an error raised by user code during a conversion (`__array__`, `__float__`,
+/// `__index__`, `__iter__`) must pass through untouched instead of being reported as a bad
+/// argument: the `BaseException`s that are not `Exception`s (KeyboardInterrupt, SystemExit,
+/// GeneratorExit) and MemoryError.
+pub fn passes_through(e: &PyErr) -> bool {
+    Python::attach(|py| !e.is_instance_of::<PyException>(py) || e.is_instance_of::<PyMemoryError>(py))
+}
+
+/// `e` itself if it [`passes_through`], else the error `replace` makes.
+pub fn or_replace(e: PyErr, replace: impl FnOnce() -> PyErr) -> PyErr {
+    if passes_through(&e) {
+        e
+    } else {
+        replace()
     }
 }
 

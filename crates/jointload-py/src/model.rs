@@ -12,17 +12,24 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyString, PyTuple, PyType};
 
-use crate::error::{invalid_option, to_py, InputError, ModelError};
+use crate::error::{invalid_option, or_replace, passes_through, to_py, InputError, ModelError};
 
 /// A point `(x, y)`: any iterable of exactly two real numbers.
 fn extract_point(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<[f64; 2]> {
     let mut values = Vec::with_capacity(2);
-    for item in obj.try_iter().map_err(|_| {
-        PyTypeError::new_err(format!("{argument}: expected a point (x, y) of two numbers, found {}", type_name(obj)))
+    for item in obj.try_iter().map_err(|e| {
+        or_replace(e, || {
+            PyTypeError::new_err(format!(
+                "{argument}: expected a point (x, y) of two numbers, found {}",
+                type_name(obj)
+            ))
+        })
     })? {
         let item = item?;
-        let v: f64 = item.extract().map_err(|_| {
-            PyTypeError::new_err(format!("{argument}: expected a real number, found {}", type_name(&item)))
+        let v: f64 = item.extract().map_err(|e| {
+            or_replace(e, || {
+                PyTypeError::new_err(format!("{argument}: expected a real number, found {}", type_name(&item)))
+            })
         })?;
         values.push(v);
         if values.len() > 2 {
@@ -40,8 +47,9 @@ fn extract_point(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<[f64; 2]> {
 }
 
 fn extract_number(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<f64> {
-    obj.extract::<f64>()
-        .map_err(|_| PyTypeError::new_err(format!("{argument}: expected a real number, found {}", type_name(obj))))
+    obj.extract::<f64>().map_err(|e| {
+        or_replace(e, || PyTypeError::new_err(format!("{argument}: expected a real number, found {}", type_name(obj))))
+    })
 }
 
 pub(crate) fn type_name(obj: &Bound<'_, PyAny>) -> String {
@@ -62,10 +70,12 @@ impl Body {
         }
         match obj.extract::<i64>() {
             Ok(i) => Ok(Body::Index(i)),
-            Err(_) => Err(PyTypeError::new_err(format!(
-                "{argument}: expected a body name (str) or index (int, 0 is the base), found {}",
-                type_name(obj)
-            ))),
+            Err(e) => Err(or_replace(e, || {
+                PyTypeError::new_err(format!(
+                    "{argument}: expected a body name (str) or index (int, 0 is the base), found {}",
+                    type_name(obj)
+                ))
+            })),
         }
     }
 
@@ -109,6 +119,7 @@ impl Body {
 fn extract_attachment(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<(Body, [f64; 2])> {
     let items: Vec<Bound<'_, PyAny>> = match obj.try_iter() {
         Ok(it) => it.collect::<PyResult<_>>()?,
+        Err(e) if passes_through(&e) => return Err(e),
         Err(_) => Vec::new(),
     };
     match &items[..] {
@@ -430,8 +441,10 @@ fn items<'py, T: pyo3::PyClass>(
     class: &str,
 ) -> PyResult<Vec<Bound<'py, T>>> {
     let Some(obj) = obj else { return Ok(Vec::new()) };
-    let iter = obj.try_iter().map_err(|_| {
-        PyTypeError::new_err(format!("{argument}: expected an iterable of {class}, found {}", type_name(obj)))
+    let iter = obj.try_iter().map_err(|e| {
+        or_replace(e, || {
+            PyTypeError::new_err(format!("{argument}: expected an iterable of {class}, found {}", type_name(obj)))
+        })
     })?;
     let mut out = Vec::new();
     for (i, item) in iter.enumerate() {

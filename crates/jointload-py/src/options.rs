@@ -12,7 +12,7 @@ use pyo3::types::PyString;
 use jointload::error::Extent;
 
 use crate::arrays::{as_f64_array, guard, slice};
-use crate::error::{invalid_option, shape, to_py};
+use crate::error::{invalid_option, or_replace, passes_through, shape, to_py};
 use crate::model::type_name;
 
 /// Largest thread count accepted by `threads` (each count has its own pool of that size).
@@ -30,9 +30,11 @@ pub(crate) fn parse_threads(threads: Option<&Bound<'_, PyAny>>) -> PyResult<Para
     }
     let k = match t.extract::<i64>() {
         Ok(k) => k,
+        Err(e) if passes_through(&e) => return Err(e),
         Err(_) => match t.extract::<f64>() {
             // An integer too large for i64, or not an integer at all.
             Ok(_) if t.is_instance_of::<pyo3::types::PyInt>() => return Err(invalid_option("threads", &expected(), t)),
+            Err(e) if passes_through(&e) => return Err(e),
             _ => return Err(PyTypeError::new_err(format!("threads: expected None or an int, found {}", type_name(t)))),
         },
     };
@@ -61,7 +63,7 @@ pub(crate) fn joint_number(chain: &Chain, obj: &Bound<'_, PyAny>, argument: &str
     }
     match obj.extract::<i64>() {
         Ok(k) => chain.joint_number(argument, k).map_err(to_py),
-        Err(_) => Err(not_a_joint()),
+        Err(e) => Err(or_replace(e, not_a_joint)),
     }
 }
 
@@ -83,7 +85,12 @@ pub(crate) fn parse_joints(
         };
     }
     let Some(obj) = given else { return Ok(Some((1..=chain.n_links()).collect())) };
-    if obj.is_instance_of::<PyString>() || obj.try_iter().is_err() {
+    let iterable = match obj.try_iter() {
+        Ok(_) => true,
+        Err(e) if passes_through(&e) => return Err(e),
+        Err(_) => false,
+    };
+    if obj.is_instance_of::<PyString>() || !iterable {
         return Ok(Some(vec![joint_number(chain, obj, "joints")?]));
     }
     let mut out = Vec::new();

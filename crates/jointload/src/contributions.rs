@@ -407,7 +407,7 @@ impl Kernel<'_> {
                 // No tension: no force (an exact zero); coincident attachments: reported, and
                 // no force where the line of action is undefined.
                 if t.get(lane) == 0.0 || len.get(lane) <= COINCIDENT_TOLERANCE {
-                    if t.get(lane) != 0.0 && lane < valid {
+                    if t.get(lane) != 0.0 && lane < valid && !bad.get(lane).is_nan() {
                         err = earliest(err, Err(coincident(ch, s0 + lane, mi, len.get(lane))));
                     }
                     f.x.set(lane, 0.0);

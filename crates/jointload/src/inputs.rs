@@ -218,7 +218,9 @@ impl<'a> Inputs<'a> {
         check("contact_moments", self.contact_moments, c, &|| format!("{c} contacts"))?;
         check("base_acceleration", self.base_acceleration, 2, &|| "2".to_owned())?;
         if let Some(t) = self.muscle_forces {
-            if let Some(pos) = t.iter().position(|&x| x < 0.0) {
+            // A non-finite tension is not rejected: like any non-finite input, it makes its
+            // sample NaN.
+            if let Some(pos) = t.iter().position(|&x| x < 0.0 && x.is_finite()) {
                 let muscle = pos % m;
                 return Err(Error::NegativeTension {
                     sample: pos / m,

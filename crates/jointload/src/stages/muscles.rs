@@ -78,7 +78,8 @@ pub fn spanning_loads<L: Lane>(
                 scale.set(lane, 0.0);
             } else if len.get(lane) <= COINCIDENT_TOLERANCE {
                 scale.set(lane, 0.0);
-                if lane < valid {
+                // A sample with a non-finite input is NaN whatever its geometry: not an error.
+                if lane < valid && !bad.get(lane).is_nan() {
                     err = earliest(err, Err(coincident(chain, s0 + lane, mi, len.get(lane))));
                 }
             }

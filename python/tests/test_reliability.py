@@ -1,0 +1,111 @@
+"""Interrupts pass through, and non-finite per-sample inputs follow the one rule (their sample
+is NaN, the others are unaffected) rather than failing the batch."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import jointload as jl
+
+
+def chain() -> jl.Chain:
+    # Muscle "knee" runs from a base point 0.3 m from J_1 to the knee J_2 = 0.3 û_1: its two
+    # attachments coincide when θ_1 = 1 rad.
+    p = (0.3 * np.cos(1.0), 0.3 * np.sin(1.0))
+    return jl.Chain(
+        [
+            jl.Link("thigh", length=0.3, mass=5.0, com=(0.12, 0.0), inertia=0.05),
+            jl.Link("shank", length=0.3, mass=3.0, com=(0.12, 0.0), inertia=0.03),
+        ],
+        muscles=[
+            jl.Muscle("rf", origin=("base", (0.01, 0.02)), insertion=("shank", (0.1, 0.01))),
+            jl.Muscle("knee", origin=("base", p), insertion=("shank", (0.0, 0.0))),
+        ],
+    )
+
+
+THETA = np.array([[0.1, 0.2], [0.3, 0.4], [0.5, 0.6], [0.7, -0.2], [0.9, 0.1]])
+
+
+class Raises:
+    """An array-like / number / index / iterable whose conversion raises `exc`."""
+
+    def __init__(self, exc: type[BaseException]) -> None:
+        self.exc = exc
+
+    def __array__(self, *args, **kwargs):
+        raise self.exc
+
+    def __float__(self) -> float:
+        raise self.exc
+
+    def __index__(self) -> int:
+        raise self.exc
+
+    def __iter__(self):
+        raise self.exc
+
+
+@pytest.mark.parametrize("exc", [KeyboardInterrupt, SystemExit, MemoryError])
+def test_interrupts_raised_while_converting_an_argument_pass_through(exc: type[BaseException]) -> None:
+    c = chain()
+    z = np.zeros_like(THETA)
+    with pytest.raises(exc):
+        c.inverse_dynamics(Raises(exc), z, z)
+    with pytest.raises(exc):
+        c.inverse_dynamics(THETA, z, z, muscle_forces=Raises(exc))
+    with pytest.raises(exc):
+        c.forward_dynamics(THETA, z, Raises(exc))
+    with pytest.raises(exc):
+        c.mass_matrix(Raises(exc))
+    with pytest.raises(exc):
+        c.inverse_dynamics(THETA, z, z, threads=Raises(exc))
+    with pytest.raises(exc):
+        c.inverse_dynamics(THETA, z, z, contributions=True, joints=Raises(exc))
+    with pytest.raises(exc):
+        jl.Link("a", length=Raises(exc), mass=1.0, com=(0.1, 0.0), inertia=0.01)
+    with pytest.raises(exc):
+        jl.Link("a", length=0.3, mass=1.0, com=(Raises(exc), 0.0), inertia=0.01)
+    with pytest.raises(exc):
+        jl.Chain(Raises(exc))
+
+
+def test_ordinary_conversion_errors_are_still_reported_as_bad_arguments() -> None:
+    c = chain()
+    z = np.zeros_like(THETA)
+    with pytest.raises(jl.InputError, match="^theta: "):
+        c.inverse_dynamics(Raises(ValueError), z, z)
+    with pytest.raises(TypeError, match="length"):
+        jl.Link("a", length=Raises(ValueError), mass=1.0, com=(0.1, 0.0), inertia=0.01)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_a_non_finite_tension_makes_only_its_sample_nan(bad: float) -> None:
+    c = chain()
+    z = np.zeros_like(THETA)
+    tensions = np.full((5, 2), 50.0)
+    clean = c.inverse_dynamics(THETA, z, z, muscle_forces=tensions, contributions=True)
+    tensions[2, 0] = bad
+    res = c.inverse_dynamics(THETA, z, z, muscle_forces=tensions, contributions=True)
+    for name in ("joint_force", "muscle_torque", "joint_torque", "joint_force_contributions"):
+        got, want = getattr(res, name), getattr(clean, name)
+        assert np.isnan(got[2]).all(), name
+        keep = [0, 1, 3, 4]
+        assert got[keep].tobytes() == want[keep].tobytes(), name
+    fd = c.forward_dynamics(THETA, z, muscle_forces=tensions)
+    assert np.isnan(fd.theta_ddot[2]).all() and np.isfinite(fd.theta_ddot[[0, 1, 3, 4]]).all()
+
+
+def test_coincident_attachments_in_a_sample_with_a_non_finite_input_are_not_an_error() -> None:
+    c = chain()
+    theta = THETA.copy()
+    theta[3] = [1.0, 0.5]  # muscle "knee" has coincident attachments in sample 3
+    z = np.zeros_like(theta)
+    tensions = np.full((5, 2), 50.0)
+    with pytest.raises(jl.InputError, match="coincident"):
+        c.inverse_dynamics(theta, z, z, muscle_forces=tensions)
+    tensions[3, 0] = np.nan  # ... but that sample is NaN anyway
+    for contributions in (False, True):
+        res = c.inverse_dynamics(theta, z, z, muscle_forces=tensions, contributions=contributions)
+        assert np.isnan(res.joint_force[3]).all() and np.isfinite(res.joint_force[[0, 1, 2, 4]]).all()
