@@ -109,3 +109,65 @@ def test_coincident_attachments_in_a_sample_with_a_non_finite_input_are_not_an_e
     for contributions in (False, True):
         res = c.inverse_dynamics(theta, z, z, muscle_forces=tensions, contributions=contributions)
         assert np.isnan(res.joint_force[3]).all() and np.isfinite(res.joint_force[[0, 1, 2, 4]]).all()
+
+
+def os_threads() -> int:
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith("Threads:"))
+
+
+def test_thread_counts_are_capped_at_the_cpus_and_only_the_default_pool_is_kept() -> None:
+    import os
+
+    cpus = len(os.sched_getaffinity(0))
+    c = chain()
+    rng = np.random.default_rng(0)
+    theta = rng.uniform(-2, 2, (5000, 2))
+    z = np.zeros_like(theta)
+    c.inverse_dynamics(theta, z, z)  # the default pool, kept
+    baseline = os_threads()
+    want = c.inverse_dynamics(theta, z, z, threads=1).joint_force
+    for k in (3, 64, 1024, 5, 17):
+        got = c.inverse_dynamics(theta, z, z, threads=k).joint_force
+        assert got.tobytes() == want.tobytes()
+        # At most one thread per CPU was started, and none is left once the call returns.
+        assert os_threads() <= baseline + cpus
+    import time
+
+    deadline = time.monotonic() + 5
+    while os_threads() > baseline and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert os_threads() <= baseline
+
+
+def _work(args):
+    import numpy as np
+
+    c, which = args
+    theta = np.random.default_rng(1).uniform(-2, 2, (4000, 2))
+    z = np.zeros_like(theta)
+    if which == "inverse":
+        return float(c.inverse_dynamics(theta, z, z).joint_torque.sum())
+    if which == "contributions":
+        return float(c.inverse_dynamics(theta, z, z, contributions=True).joint_torque_contributions.sum())
+    if which == "forward":
+        return float(c.forward_dynamics(theta, z).theta_ddot.sum())
+    return float(c.mass_matrix(theta).sum())
+
+
+def test_a_forked_child_runs_multi_threaded_batches() -> None:
+    import multiprocessing
+    import os
+
+    c = chain()
+    jobs = [(c, w) for w in ("inverse", "contributions", "forward", "mass")]
+    # The parent runs every batched algorithm on several threads first.
+    expected = [_work(j) for j in jobs]
+    ctx = multiprocessing.get_context("fork")
+    pool = ctx.Pool(2)
+    try:
+        got = pool.map_async(_work, jobs).get(timeout=float(os.environ.get("JL_FORK_TIMEOUT", "120")))
+    finally:
+        pool.terminate()
+        pool.join()
+    assert got == expected

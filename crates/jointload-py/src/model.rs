@@ -739,8 +739,12 @@ impl PyChain {
     /// InputError (another dtype or layout, read-only, shared memory, an unknown or uncomputed
     /// name) or ShapeError (wrong shape).
     ///
-    /// threads: None uses every core, 1 the calling thread only, k > 1 a pool of k threads (at
-    /// most 1024); batches of up to a few hundred samples always run on the calling thread.
+    /// threads: None uses one thread per logical CPU the process may use, 1 the calling thread
+    /// only, k > 1 that many threads but at most one per logical CPU (a larger k, up to
+    /// MAX_THREADS, runs on as many threads as there are CPUs: more would only compete for
+    /// them). Only the pool of the default size is kept between calls, and a child process
+    /// made by fork starts its own. Batches of up to a few hundred samples always run on the
+    /// calling thread.
     /// The GIL is released during the computation.
     ///
     /// Inputs may be any array-like convertible to float64 (lists, float32, C or Fortran order,

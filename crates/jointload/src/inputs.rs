@@ -55,10 +55,10 @@ pub enum PointFrame {
 pub enum Parallelism {
     /// The calling thread only.
     Sequential,
-    /// Rayon's global pool (all cores unless `RAYON_NUM_THREADS` says otherwise).
+    /// One thread per logical CPU the process may use.
     #[default]
     AllCores,
-    /// A pool of exactly this many threads (≥ 1).
+    /// This many threads (≥ 1), at most one per logical CPU the process may use.
     Threads(usize),
 }
 

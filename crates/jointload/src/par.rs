@@ -4,7 +4,8 @@
 //! evaluates samples `start..end` into buffers holding exactly those samples. [`run`] checks
 //! nothing of the physics: it cuts the [`Buffers`] into chunks by the registry's per-sample
 //! sizes, runs the kernel on the threads the [`Parallelism`] asks for (the calling thread for
-//! small batches), with one scratch per work split (rayon's `map_init`), and reports the error of the earliest sample
+//! small batches) in a pool of its own ([`pool`]: never rayon's global one, so that a
+//! forked child works), with one scratch per work split (rayon's `map_init`), and reports the error of the earliest sample
 //! when several chunks fail. Parallelism is explicit: `Sequential` never touches a pool.
 
 use rayon::prelude::*;
@@ -13,44 +14,68 @@ use crate::error::{earliest, Error, Result};
 use crate::inputs::Parallelism;
 use crate::outputs::{Buffers, Dims};
 
-/// The number of threads a parallelism setting runs on.
+/// The number of logical CPUs this process may run on (its affinity mask and CPU quota
+/// taken into account), at least 1.
+pub fn available_cpus() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// The number of threads a parallelism setting runs on: more threads than logical CPUs do
+/// not make a compute-bound batch faster, so a count above [`available_cpus`] runs on that
+/// many.
 pub fn thread_count(p: Parallelism) -> Result<usize> {
     match p {
         Parallelism::Sequential => Ok(1),
-        Parallelism::AllCores => Ok(rayon::current_num_threads()),
+        Parallelism::AllCores => Ok(available_cpus()),
         Parallelism::Threads(0) => Err(Error::InvalidOption {
             argument: "threads".into(),
             expected: "a thread count >= 1".into(),
             found: "0".into(),
         }),
-        Parallelism::Threads(t) => Ok(t),
+        Parallelism::Threads(t) => Ok(t.min(available_cpus())),
     }
 }
 
-/// How many thread pools of distinct sizes are kept alive between calls.
-const MAX_CACHED_POOLS: usize = 4;
+/// The pool of the default size (one thread per logical CPU), kept between calls, and the
+/// process it was started in.
+struct Kept {
+    pid: u32,
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+}
 
-/// A shared pool of exactly `threads` threads.
+/// A pool of exactly `threads` threads. The pool of the default size is kept for the next
+/// call; one of another size is started for this call and ends with it.
+///
+/// The kept pool belongs to the process that started it: a child made by `fork` has none of
+/// its threads, so the first call in the child starts a pool of its own (and leaves the
+/// parent's, which it cannot use, alone). The library never uses rayon's global pool, which
+/// cannot be rebuilt after a fork.
 pub fn pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> {
-    use std::collections::HashMap;
-    use std::sync::{Arc, Mutex, OnceLock};
-    static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
-    let pools = POOLS.get_or_init(|| Mutex::new(HashMap::new()));
-    let mut guard = pools.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(p) = guard.get(&threads) {
+    use std::sync::{Arc, Mutex};
+    static KEPT: Mutex<Kept> = Mutex::new(Kept { pid: 0, pool: None });
+    let build = || {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().map(Arc::new).map_err(|e| Error::InvalidOption {
+            argument: "threads".into(),
+            expected: "a thread count the system can start".into(),
+            found: format!("{threads} ({e})"),
+        })
+    };
+    if threads != available_cpus() {
+        return build();
+    }
+    let mut kept = KEPT.lock().unwrap_or_else(|e| e.into_inner());
+    let pid = std::process::id();
+    if kept.pid != pid {
+        // A pool inherited through fork has no threads in this process: dropping it could
+        // wait on them, so it is let go without being dropped.
+        std::mem::forget(kept.pool.take());
+        kept.pid = pid;
+    }
+    if let Some(p) = &kept.pool {
         return Ok(p.clone());
     }
-    let p = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::InvalidOption {
-        argument: "threads".into(),
-        expected: "a thread count the system can start".into(),
-        found: format!("{threads} ({e})"),
-    })?;
-    let p = Arc::new(p);
-    // Pools are kept for reuse, a few sizes at most: a program that asks for many different
-    // thread counts gets a fresh pool (freed after the call) for the ones beyond.
-    if guard.len() < MAX_CACHED_POOLS {
-        guard.insert(threads, p.clone());
-    }
+    let p = build()?;
+    kept.pool = Some(p.clone());
     Ok(p)
 }
 
@@ -90,10 +115,7 @@ where
             .map_init(&scratch, |sc, (start, len, o)| kernel(sc, start, start + len, o))
             .reduce(|| Ok(()), earliest)
     };
-    match parallelism {
-        Parallelism::Threads(t) => pool(t)?.install(work),
-        _ => work(),
-    }
+    pool(threads)?.install(work)
 }
 
 /// Check a public kernel call on a validated batch of `n_samples`: the sample range and the
