@@ -69,7 +69,7 @@ use crate::kernel::{run_block, BlockKernel, LaneScratch};
 use crate::lanes::{Isa, Lane, F, V};
 use crate::model::Chain;
 use crate::outputs::{Buffers, Dims, Output, CONTRIBUTIONS};
-use crate::stages::kinematics::offset;
+use crate::stages::kinematics::offsets;
 use crate::stages::mass_matrix::suffix_masses;
 use crate::stages::muscles::{self, coincident, COINCIDENT_TOLERANCE};
 use crate::stages::{body_loads, gather, Workspace};
@@ -382,9 +382,7 @@ impl Kernel<'_> {
             bad += L::load_rows(&mut ws.thd[..n], inp.theta_dot, s0, valid, n, 0);
             bad += L::load_rows(&mut ws.thdd[..n], inp.theta_ddot.unwrap_or_default(), s0, valid, n, 0);
             body_loads::positions(ws, ch);
-            for i in 1..=n {
-                ws.r[i] = offset(ws.u[i], com[i]);
-            }
+            offsets(&ws.u, com, &mut ws.r, n);
         }
         let ws = &sc.ws;
         let (u, j, r) = (&ws.u, &ws.j, &ws.r);
@@ -479,7 +477,7 @@ impl Kernel<'_> {
             put(t1 + t2, f1.add(f2));
             debug_assert_eq!(si, ns);
             if let Some(b) = out.get_mut(Output::JointTorqueContributions) {
-                L::store_part(b, o0, valid, per_t, jj * ns, ns, |s| tau[s]);
+                L::store_rows(b, o0, valid, per_t, jj * ns, ns, |s| tau[s]);
             }
             if let Some(b) = out.get_mut(Output::JointForceContributions) {
                 L::store_part2(b, o0, valid, per_f, 2 * jj * ns, ns, |s| phi[s]);
@@ -493,7 +491,7 @@ impl Kernel<'_> {
                         L::zero()
                     }
                 };
-                L::store_part(b, o0, valid, per_m, jj * nm, nm, row);
+                L::store_rows(b, o0, valid, per_m, jj * nm, nm, row);
             }
         }
         err

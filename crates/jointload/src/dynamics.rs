@@ -70,7 +70,7 @@ use crate::kernel::{run_block, BlockKernel};
 use crate::lanes::{Isa, Lane, F};
 use crate::model::Chain;
 use crate::outputs::{Buffers, Dims, Output};
-use crate::stages::kinematics::{directions, offset};
+use crate::stages::kinematics::{directions, offsets};
 use crate::stages::{body_loads, joint_loads, mass_matrix as mm, muscles, Workspace};
 
 /// Samples per work item on several threads.
@@ -136,9 +136,7 @@ impl BlockKernel for MassMatrixKernel<'_> {
         let n = ch.n_links();
         ws.bad = L::load_rows(&mut ws.th[..n], self.theta, s0, valid, n, 0);
         directions(&ws.th[..n], &mut ws.u[1..=n]);
-        for i in 1..=n {
-            ws.r[i] = offset(ws.u[i], ch.coms()[i]);
-        }
+        offsets(&ws.u, ch.coms(), &mut ws.r, n);
         mm::assemble(ws, ch, &self.mu);
         if self.coordinates == Coordinates::Relative {
             mm::to_relative(&mut ws.mm, n);
@@ -265,25 +263,16 @@ impl BlockKernel for ForwardKernel<'_, '_> {
     ) -> Result<()> {
         let (ch, inp) = (self.chain, &self.inputs);
         let n = ch.n_links();
-        let has_contacts = body_loads::has_contacts(inp);
-        let need_j = has_contacts || inp.muscle_forces.is_some();
-        let mut bad = L::zero();
-        let g = body_loads::gravity(ch, inp, s0, valid, &mut bad);
-        bad += L::load_rows(&mut ws.th[..n], inp.theta, s0, valid, n, 0);
-        bad += L::load_rows(&mut ws.thd[..n], inp.theta_dot, s0, valid, n, 0);
-        ws.thdd[..n].fill(L::zero());
+        // Inverse dynamics at θ̈ = 0: τ⁰ and τ^M.
+        let err = body_loads::block::<L, true>(ws, ch, inp, None, s0, valid);
         match inp.joint_torque {
-            Some(t) => bad += L::load_rows(&mut ws.tau_in[..n], t, s0, valid, n, 0),
+            Some(t) => {
+                let bad = L::load_rows(&mut ws.tau_in[..n], t, s0, valid, n, 0);
+                ws.bad += bad;
+            }
             None => ws.tau_in[..n].fill(L::zero()),
         }
-        // Inverse dynamics at θ̈ = 0: τ⁰ and τ^M.
-        body_loads::links::<L, true>(ws, ch, g, need_j);
-        if has_contacts {
-            body_loads::contacts(ws, ch, inp, s0, valid, &mut bad);
-        }
-        let err = muscles::spanning_loads(ws, ch, inp.muscle_forces, s0, valid, &mut bad);
         joint_loads::joint_loads(ws, ch.lengths(), n, crate::inputs::Formulation::Distal);
-        ws.bad = bad;
         // Q_k = x_k − x_{k+1} of x_k = τ^a_k + τ^M_k − τ⁰_k (x_{n+1} = 0).
         let Workspace { tau_in, tm, tau, rhs, .. } = &mut *ws;
         let x = |k: usize| if k > n { L::zero() } else { tau_in[k - 1] + tm[k] - tau[k] };

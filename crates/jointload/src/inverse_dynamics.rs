@@ -21,7 +21,7 @@ use crate::kernel::{run_block, run_lanes, BlockKernel};
 use crate::lanes::{Isa, Lane, F};
 use crate::model::Chain;
 use crate::outputs::{Buffers, Dims, Output, Outputs, INVERSE_DYNAMICS};
-use crate::stages::{body_loads, joint_loads, muscles, Workspace};
+use crate::stages::{body_loads, joint_loads, Workspace};
 
 /// Samples per work item when running on several threads (a multiple of the SIMD block).
 pub(crate) const CHUNK: usize = 512;
@@ -97,24 +97,11 @@ impl BlockKernel for Kernel<'_, '_> {
         o0: usize,
         out: &mut Buffers<'_>,
     ) -> Result<()> {
-        let (ch, inp) = (self.chain, &self.inputs);
+        let ch = self.chain;
         let n = ch.n_links();
-        let has_contacts = body_loads::has_contacts(inp);
-        // Joint positions are needed only to place contact points and muscle attachments.
-        let need_j = has_contacts || inp.muscle_forces.is_some();
-        let mut bad = L::zero();
-        let g = body_loads::gravity(ch, inp, s0, valid, &mut bad);
         // Validated inputs: inverse dynamics always has θ̈.
-        let thdd = inp.theta_ddot.unwrap_or_default();
-        bad += L::load_rows(&mut ws.th[..n], inp.theta, s0, valid, n, 0);
-        bad += L::load_rows(&mut ws.thd[..n], inp.theta_dot, s0, valid, n, 0);
-        bad += L::load_rows(&mut ws.thdd[..n], thdd, s0, valid, n, 0);
-        body_loads::links::<L, false>(ws, ch, g, need_j);
-        if has_contacts {
-            body_loads::contacts(ws, ch, inp, s0, valid, &mut bad);
-        }
-        let err = muscles::spanning_loads(ws, ch, inp.muscle_forces, s0, valid, &mut bad);
-        ws.bad = bad;
+        let thdd = self.inputs.theta_ddot.unwrap_or_default();
+        let err = body_loads::block::<L, false>(ws, ch, &self.inputs, Some(thdd), s0, valid);
 
         let total = joint_loads::joint_loads(ws, ch.lengths(), n, self.formulation);
         let (fm, tm, tau, phi, ac) = (&ws.fm[1..=n], &ws.tm[1..=n], &ws.tau[1..=n], &ws.phi[1..=n], &ws.ac[1..=n]);

@@ -258,27 +258,11 @@ pub trait Lane:
     );
     /// Write the 2-vector `value(k)` for `k < n` into the rows `o0..o0 + valid` of a
     /// row-major `· × n × 2` output `b`, lane by lane.
-    fn store_rows2(b: &mut [f64], o0: usize, valid: usize, n: usize, value: impl Fn(usize) -> V<Self>);
-    /// Write `value(k)` for `k < width` into the rows `o0..o0 + valid` (`per` values a row),
-    /// at `offset` within each row, lane by lane.
     #[inline(always)]
-    fn store_part(
-        b: &mut [f64],
-        o0: usize,
-        valid: usize,
-        per: usize,
-        offset: usize,
-        width: usize,
-        value: impl Fn(usize) -> Self,
-    ) {
-        for lane in 0..valid {
-            let row = &mut b[(o0 + lane) * per + offset..][..width];
-            for (k, x) in row.iter_mut().enumerate() {
-                *x = value(k).get(lane);
-            }
-        }
+    fn store_rows2(b: &mut [f64], o0: usize, valid: usize, n: usize, value: impl Fn(usize) -> V<Self>) {
+        Self::store_part2(b, o0, valid, 2 * n, 0, n, value)
     }
-    /// [`Lane::store_part`] for 2-vectors: `width` vectors (2 · `width` values) at `offset`.
+    /// [`Lane::store_rows`] for 2-vectors: `width` vectors (2 · `width` values) at `offset`.
     #[inline(always)]
     fn store_part2(
         b: &mut [f64],
@@ -349,13 +333,6 @@ impl Lane for f64 {
     ) {
         for (k, x) in b[o0 * per + offset..][..width].iter_mut().enumerate() {
             *x = value(k);
-        }
-    }
-    #[inline(always)]
-    fn store_rows2(b: &mut [f64], o0: usize, _valid: usize, n: usize, value: impl Fn(usize) -> V<f64>) {
-        for (k, x) in b[2 * o0 * n..][..2 * n].chunks_exact_mut(2).enumerate() {
-            let v = value(k);
-            (x[0], x[1]) = (v.x, v.y);
         }
     }
 }
@@ -437,40 +414,6 @@ impl Lane for F {
         }
     }
     #[inline(always)]
-    fn store_part(
-        b: &mut [f64],
-        o0: usize,
-        valid: usize,
-        per: usize,
-        offset: usize,
-        width: usize,
-        value: impl Fn(usize) -> F,
-    ) {
-        if valid < LANES || width == 0 {
-            for lane in 0..valid {
-                let row = &mut b[(o0 + lane) * per + offset..][..width];
-                for (k, x) in row.iter_mut().enumerate() {
-                    *x = value(k).0[lane];
-                }
-            }
-            return;
-        }
-        let rows = &mut b[o0 * per..][..LANES * per];
-        let (r0, rest) = rows.split_at_mut(per);
-        let (r1, rest) = rest.split_at_mut(per);
-        let (r2, r3) = rest.split_at_mut(per);
-        let (r0, r1, r2, r3) = (
-            &mut r0[offset..][..width],
-            &mut r1[offset..][..width],
-            &mut r2[offset..][..width],
-            &mut r3[offset..][..width],
-        );
-        for k in 0..width {
-            let v = value(k).0;
-            (r0[k], r1[k], r2[k], r3[k]) = (v[0], v[1], v[2], v[3]);
-        }
-    }
-    #[inline(always)]
     fn store_part2(
         b: &mut [f64],
         o0: usize,
@@ -504,30 +447,6 @@ impl Lane for F {
             (r1[2 * k], r1[2 * k + 1]) = (x[1], y[1]);
             (r2[2 * k], r2[2 * k + 1]) = (x[2], y[2]);
             (r3[2 * k], r3[2 * k + 1]) = (x[3], y[3]);
-        }
-    }
-    #[inline(always)]
-    fn store_rows2(b: &mut [f64], o0: usize, valid: usize, n: usize, value: impl Fn(usize) -> V<F>) {
-        let rows = &mut b[2 * o0 * n..][..2 * valid * n];
-        if valid == LANES {
-            let (r0, rest) = rows.split_at_mut(2 * n);
-            let (r1, rest) = rest.split_at_mut(2 * n);
-            let (r2, r3) = rest.split_at_mut(2 * n);
-            for k in 0..n {
-                let v = value(k);
-                let (x, y) = (v.x.0, v.y.0);
-                (r0[2 * k], r0[2 * k + 1]) = (x[0], y[0]);
-                (r1[2 * k], r1[2 * k + 1]) = (x[1], y[1]);
-                (r2[2 * k], r2[2 * k + 1]) = (x[2], y[2]);
-                (r3[2 * k], r3[2 * k + 1]) = (x[3], y[3]);
-            }
-        } else {
-            for (lane, row) in rows.chunks_exact_mut(2 * n).enumerate() {
-                for (k, x) in row.chunks_exact_mut(2).enumerate() {
-                    let v = value(k);
-                    (x[0], x[1]) = (v.x.0[lane], v.y.0[lane]);
-                }
-            }
         }
     }
 }

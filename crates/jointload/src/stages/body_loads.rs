@@ -144,3 +144,38 @@ pub fn contacts<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, inp: &Inputs<'_>,
         }
     }
 }
+
+/// Every body's load for the block of samples `s0..s0 + valid` at the accelerations
+/// `theta_ddot` (zero when `None`): kinematics and the inertial and weight loads
+/// ([`links`]), the contacts, and the spanning muscles' loads (Eqs. 12, 22) — what inverse
+/// dynamics sums into joint loads. Reads θ, θ̇ (and θ̈) into the workspace and sets its `bad`
+/// lanes; `r` is kept when `KEEP_R`. Returns the error of the earliest failing sample.
+#[inline(always)]
+pub fn block<L: Lane, const KEEP_R: bool>(
+    ws: &mut Workspace<L>,
+    chain: &Chain,
+    inp: &Inputs<'_>,
+    theta_ddot: Option<&[f64]>,
+    s0: usize,
+    valid: usize,
+) -> crate::error::Result<()> {
+    let n = chain.n_links();
+    let has_contacts = has_contacts(inp);
+    // Joint positions are needed only to place contact points and muscle attachments.
+    let need_j = has_contacts || inp.muscle_forces.is_some();
+    let mut bad = L::zero();
+    let g = gravity(chain, inp, s0, valid, &mut bad);
+    bad += L::load_rows(&mut ws.th[..n], inp.theta, s0, valid, n, 0);
+    bad += L::load_rows(&mut ws.thd[..n], inp.theta_dot, s0, valid, n, 0);
+    match theta_ddot {
+        Some(a) => bad += L::load_rows(&mut ws.thdd[..n], a, s0, valid, n, 0),
+        None => ws.thdd[..n].fill(L::zero()),
+    }
+    links::<L, KEEP_R>(ws, chain, g, need_j);
+    if has_contacts {
+        contacts(ws, chain, inp, s0, valid, &mut bad);
+    }
+    let err = super::muscles::spanning_loads(ws, chain, inp.muscle_forces, s0, valid, &mut bad);
+    ws.bad = bad;
+    err
+}

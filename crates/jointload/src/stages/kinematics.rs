@@ -63,3 +63,11 @@ pub fn joint_positions<L: Lane>(u: &[V<L>], l: &[f64], j: &mut [V<L>], n: usize)
     }
     j[n + 1] = p;
 }
+
+/// $\vec r_i$ for every link (`r[1..=n]`) from the directions `u`.
+#[inline(always)]
+pub fn offsets<L: Lane>(u: &[V<L>], com: &[[f64; 2]], r: &mut [V<L>], n: usize) {
+    for i in 1..=n {
+        r[i] = offset(u[i], com[i]);
+    }
+}
