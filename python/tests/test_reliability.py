@@ -171,3 +171,49 @@ def test_a_forked_child_runs_multi_threaded_batches() -> None:
         pool.terminate()
         pool.join()
     assert got == expected
+
+
+def long_chain() -> tuple[jl.Chain, int]:
+    """24 links and 60 long muscles: about 10 µs per sample of inverse dynamics."""
+    n = 24
+    links = [jl.Link(f"l{i}", length=0.1, mass=1.0, com=(0.05, 0.0), inertia=0.01) for i in range(n)]
+    muscles = [jl.Muscle(f"m{i}", origin=("base", (0.01 * (i % 5), 0.02)), insertion=(f"l{n - 1 - i % 4}", (0.05, 0.01))) for i in range(60)]
+    return jl.Chain(links, muscles=muscles), n
+
+
+@pytest.mark.parametrize("threads", [1, None])
+def test_ctrl_c_interrupts_a_long_call_promptly(threads) -> None:
+    import os
+    import signal
+    import threading
+    import time
+
+    c, n = long_chain()
+    N = 600_000
+    rng = np.random.default_rng(3)
+    theta = rng.uniform(-2, 2, (N, n))
+    z = np.zeros_like(theta)
+    tensions = np.full((N, 60), 10.0)
+    out = np.full((N, n), np.nan)
+    # A whole call, timed, to know how long an uninterrupted one takes here.
+    t0 = time.perf_counter()
+    c.inverse_dynamics(theta[: N // 8], z[: N // 8], z[: N // 8], muscle_forces=tensions[: N // 8], outputs="joint_torque", threads=threads)
+    full = 8 * (time.perf_counter() - t0)
+    assert full > 0.6, "the call must be long enough to interrupt"
+    timer = threading.Timer(0.2, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        c.inverse_dynamics(theta, z, z, muscle_forces=tensions, outputs="joint_torque", out={"joint_torque": out}, threads=threads)
+    took = time.perf_counter() - t0
+    timer.join()
+    # Stopped well before the end; the samples before the stop are written, the rest untouched.
+    assert took < 0.2 + full / 2, (took, full)
+    written = ~np.isnan(out).any(axis=1)
+    k = int(written.sum())
+    assert 0 < k < N and written[:k].all()
+    want = c.inverse_dynamics(theta[:k], z[:k], z[:k], muscle_forces=tensions[:k], outputs="joint_torque", threads=1)
+    assert out[:k].tobytes() == want.joint_torque.tobytes()
+    # No thread of the batch is left running: a new call works and gives the same bits.
+    again = c.inverse_dynamics(theta[:k], z[:k], z[:k], muscle_forces=tensions[:k], outputs="joint_torque", threads=threads)
+    assert again.joint_torque.tobytes() == want.joint_torque.tobytes()

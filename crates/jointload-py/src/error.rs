@@ -36,6 +36,25 @@ pyo3::create_exception!(
     "An input has a value outside its domain (negative tension, coincident muscle attachments, bad option)."
 );
 
+thread_local! {
+    /// The exception a signal handler raised during a detached batch ([`interrupted`]), to be
+    /// raised when the batch has stopped.
+    static PENDING: std::cell::RefCell<Option<PyErr>> = const { std::cell::RefCell::new(None) };
+}
+
+/// The core's interrupt check (registered at import): runs Python's signal handlers, on the
+/// thread that started the batch, between parts of a long batch; a handler that raises
+/// (Ctrl-C: KeyboardInterrupt) stops the batch, and that exception is raised once it has.
+pub fn interrupted() -> bool {
+    Python::attach(|py| match py.check_signals() {
+        Ok(()) => false,
+        Err(e) => {
+            PENDING.with(|p| *p.borrow_mut() = Some(e));
+            true
+        }
+    })
+}
+
 /// The Python exception for a core error. One exhaustive `match` over the variants, with no
 /// wildcard arm: a new variant does not compile until it is mapped here.
 pub fn to_py(err: Error) -> PyErr {
@@ -56,6 +75,9 @@ pub fn to_py(err: Error) -> PyErr {
         | Error::InvalidOption { .. }
         | Error::MissingInput { .. }
         | Error::UnusedInput { .. } => InputError::new_err(message),
+        Error::Interrupted { .. } => PENDING
+            .with(|p| p.borrow_mut().take())
+            .unwrap_or_else(|| pyo3::exceptions::PyKeyboardInterrupt::new_err(message)),
     }
 }
 

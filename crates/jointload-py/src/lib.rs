@@ -25,6 +25,8 @@ mod options;
 #[pymodule]
 fn _jointload(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
+    // Long batches check for Ctrl-C between their parts.
+    jointload::par::set_interrupt_check(error::interrupted);
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("JointloadError", py.get_type::<error::JointloadError>())?;
     m.add("ModelError", py.get_type::<error::ModelError>())?;

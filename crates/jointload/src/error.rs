@@ -19,6 +19,8 @@ pub enum ErrorKind {
     Shape,
     /// An input has a value outside its domain.
     Input,
+    /// The computation was interrupted (not bad input).
+    Interrupted,
 }
 
 impl fmt::Display for ErrorKind {
@@ -27,6 +29,7 @@ impl fmt::Display for ErrorKind {
             ErrorKind::Model => "model error",
             ErrorKind::Shape => "shape error",
             ErrorKind::Input => "input error",
+            ErrorKind::Interrupted => "interrupted",
         })
     }
 }
@@ -188,6 +191,14 @@ pub enum Error {
         tolerance: f64,
     },
 
+    /// The batch was stopped by the registered interrupt check (Ctrl-C in Python) before it
+    /// finished: the samples before `completed` have been written, the others not.
+    #[error("interrupted after {completed} samples")]
+    Interrupted {
+        /// How many samples (from the first) were written.
+        completed: usize,
+    },
+
     /// An option has a value outside its domain.
     #[error("{argument}: expected {expected}, found {found}")]
     InvalidOption {
@@ -288,6 +299,7 @@ impl Error {
             | Error::InvalidOption { .. }
             | Error::MissingInput { .. }
             | Error::UnusedInput { .. } => ErrorKind::Input,
+            Error::Interrupted { .. } => ErrorKind::Interrupted,
         }
     }
 }

@@ -79,9 +79,29 @@ pub fn pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> {
     Ok(p)
 }
 
+/// The check of [`set_interrupt_check`].
+static INTERRUPT: std::sync::OnceLock<fn() -> bool> = std::sync::OnceLock::new();
+
+/// Register, once per process, a check that a long batch makes between its parts (about
+/// every 50 ms of work, on the calling thread): when it returns `true` the batch stops with
+/// [`Error::Interrupted`]. The Python bindings register one that runs Python's signal
+/// handlers, so that Ctrl-C interrupts a long call. Returns `false` if a check was already
+/// registered.
+pub fn set_interrupt_check(check: fn() -> bool) -> bool {
+    INTERRUPT.set(check).is_ok()
+}
+
+/// How long a part of a batch runs between two interrupt checks, at most about.
+const PART: std::time::Duration = std::time::Duration::from_millis(50);
+
 /// Run `kernel` over samples `0..n_samples` in chunks of `chunk` samples (a multiple of the
 /// SIMD block), writing `out`, whose buffers the caller has checked hold `n_samples` samples
 /// of the sizes `dims` gives.
+///
+/// A batch of more than one chunk runs in parts of whole chunks, in order, each on the
+/// threads asked for; between parts the registered interrupt check (if any) is made. An
+/// interrupted batch has written every sample before the part it stopped at
+/// ([`Error::Interrupted`] says how many) and none after.
 pub fn run<S, K>(
     n_samples: usize,
     chunk: usize,
@@ -95,29 +115,62 @@ where
     K: Fn(&mut S, usize, usize, Buffers<'_>) -> Result<()> + Sync,
 {
     let threads = thread_count(parallelism)?;
-    if threads <= 1 || n_samples <= chunk {
+    let check = INTERRUPT.get().copied();
+    if n_samples <= chunk || (threads <= 1 && check.is_none()) {
         let mut sc = scratch();
         return kernel(&mut sc, 0, n_samples, out);
     }
-    let mut chunks = Vec::with_capacity(n_samples.div_ceil(chunk));
+    let pool = if threads > 1 { Some(pool(threads)?) } else { None };
+    let mut sequential = None;
+    let mut first = Ok(());
     let mut rest = out;
     let mut start = 0;
+    // Parts start at one chunk per thread and grow until one takes about PART.
+    let mut part = chunk * threads;
     while start < n_samples {
-        let len = chunk.min(n_samples - start);
+        let len = part.min(n_samples - start);
         let (head, tail) = rest.split_front(len, dims);
-        chunks.push((start, len, head));
-        rest = tail;
+        let began = std::time::Instant::now();
+        let r = match &pool {
+            None => kernel(sequential.get_or_insert_with(&scratch), start, start + len, head),
+            Some(p) => {
+                let mut chunks = Vec::with_capacity(len.div_ceil(chunk));
+                let mut buffers = head;
+                let mut s = start;
+                while s < start + len {
+                    let l = chunk.min(start + len - s);
+                    let (h, t) = buffers.split_front(l, dims);
+                    chunks.push((s, l, h));
+                    buffers = t;
+                    s += l;
+                }
+                p.install(|| {
+                    chunks
+                        .into_par_iter()
+                        .map_init(&scratch, |sc, (s, l, o)| kernel(sc, s, s + l, o))
+                        .reduce(|| Ok(()), earliest)
+                })
+            }
+        };
+        first = earliest(first, r);
         start += len;
+        rest = tail;
+        if start < n_samples {
+            if let Some(interrupted) = check {
+                if interrupted() {
+                    return Err(Error::Interrupted { completed: start });
+                }
+            }
+            let took = began.elapsed();
+            if took < PART / 2 {
+                part *= 2;
+            } else if took > PART * 2 && part > chunk * threads {
+                part /= 2;
+            }
+        }
     }
-    let work = || {
-        chunks
-            .into_par_iter()
-            .map_init(&scratch, |sc, (start, len, o)| kernel(sc, start, start + len, o))
-            .reduce(|| Ok(()), earliest)
-    };
-    pool(threads)?.install(work)
+    first
 }
-
 /// Check a public kernel call on a validated batch of `n_samples`: the sample range and the
 /// scratch's chain (`scratch_links` against `n`).
 pub(crate) fn check_range(n_samples: usize, start: usize, end: usize, scratch_links: usize, n: usize) -> Result<()> {
