@@ -189,17 +189,22 @@ def test_ctrl_c_interrupts_a_long_call_promptly(threads) -> None:
     import time
 
     c, n = long_chain()
-    N = 600_000
     rng = np.random.default_rng(3)
+    # Size the batch to about 1.5 s here (at most 1.2·10⁶ samples, 1.5 GB), from a timed
+    # sample of 50,000.
+    m = 50_000
+    probe = rng.uniform(-2, 2, (m, n))
+    t0 = time.perf_counter()
+    c.inverse_dynamics(probe, 0 * probe, 0 * probe, muscle_forces=np.full((m, 60), 10.0), outputs="joint_torque", threads=threads)
+    per_sample = (time.perf_counter() - t0) / m
+    N = int(min(1_200_000, max(100_000, 1.5 / per_sample)))
+    full = N * per_sample
+    if full < 0.6:
+        pytest.skip(f"this machine runs the longest batch allowed in {full:.2f} s: too short to interrupt")
     theta = rng.uniform(-2, 2, (N, n))
     z = np.zeros_like(theta)
     tensions = np.full((N, 60), 10.0)
     out = np.full((N, n), np.nan)
-    # A whole call, timed, to know how long an uninterrupted one takes here.
-    t0 = time.perf_counter()
-    c.inverse_dynamics(theta[: N // 8], z[: N // 8], z[: N // 8], muscle_forces=tensions[: N // 8], outputs="joint_torque", threads=threads)
-    full = 8 * (time.perf_counter() - t0)
-    assert full > 0.6, "the call must be long enough to interrupt"
     timer = threading.Timer(0.2, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
     t0 = time.perf_counter()
