@@ -11,8 +11,9 @@
 //!   [`crate::stages::muscles::lines_of_action`]: $R_{km} = \partial\tau^M_k/\partial T_m$, Eq. (22)
 //!   per unit tension, exactly 0 where muscle m does not span joint k.
 //! * **Forward dynamics** ([`forward_dynamics`]): inverse dynamics at θ̈ = 0 (distal form:
-//!   the joint torques it requires, $\tau^0$, and the muscles' torques $\tau^M$), the mass
-//!   matrix, then one solve per sample. With the applied joint torques $\tau^a$ (ideal
+//!   the joint torques it requires, $\tau^0$, and the muscles' torques $\tau^M$), then one
+//!   O(n) solve with the mass matrix per sample, which is never formed (below). With the
+//!   applied joint torques $\tau^a$ (ideal
 //!   actuators, default 0), the accelerations are those for which the torque the dynamics
 //!   requires equals what the actuators and the muscles provide,
 //!   $\tau(\ddot\theta) = \tau^a + \tau^M$. Since $\tau(\ddot\theta) = \tau^0 + $ (the
