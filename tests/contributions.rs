@@ -89,6 +89,7 @@ fn only(case: &Case, source: Source) -> Case {
             }
         }
         Source::BaseAcceleration => x.base_acceleration = case.base_acceleration.clone(),
+        Source::JointTorque(_) => unreachable!("inverse dynamics has no applied-torque source"),
     }
     x.chain = Chain::new(spec).unwrap();
     x.contact_forces = forces;

@@ -38,7 +38,7 @@ class JointloadError(ValueError):
     """Base class of every jointload error; a subclass of ValueError."""
 
 class ModelError(JointloadError):
-    """The chain is not a valid model for what is asked: a bad description (raised when the chain is built), or a mass matrix that is singular (raised by mass_matrix and forward_dynamics)."""
+    """The chain is not a valid model for what is asked: a bad description (raised when the chain is built), a mass matrix that is singular (raised by mass_matrix, forward_dynamics and induced), or constraints that leave no freedom or are redundant (induced)."""
 
 class ShapeError(JointloadError):
     """An input array has the wrong shape."""

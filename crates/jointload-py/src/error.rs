@@ -26,7 +26,7 @@ pyo3::create_exception!(
     jointload,
     ModelError,
     JointloadError,
-    "The chain is not a valid model for what is asked: a bad description (raised when the chain is built), or a mass matrix that is singular (raised by mass_matrix and forward_dynamics)."
+    "The chain is not a valid model for what is asked: a bad description (raised when the chain is built), a mass matrix that is singular (raised by mass_matrix, forward_dynamics and induced), or constraints that leave no freedom or are redundant (induced)."
 );
 pyo3::create_exception!(jointload, ShapeError, JointloadError, "An input array has the wrong shape.");
 pyo3::create_exception!(
@@ -68,13 +68,15 @@ pub fn to_py(err: Error) -> PyErr {
         | Error::BodyIndexOutOfRange { .. }
         | Error::MuscleOnOneBody { .. }
         | Error::DuplicateName { .. }
-        | Error::SingularMassMatrix { .. } => ModelError::new_err(message),
+        | Error::SingularMassMatrix { .. }
+        | Error::InvalidConstraints { .. } => ModelError::new_err(message),
         Error::Shape { .. } => ShapeError::new_err(message),
         Error::NegativeTension { .. }
         | Error::CoincidentAttachments { .. }
         | Error::InvalidOption { .. }
         | Error::MissingInput { .. }
-        | Error::UnusedInput { .. } => InputError::new_err(message),
+        | Error::UnusedInput { .. }
+        | Error::ConstrainedContactLoad { .. } => InputError::new_err(message),
         Error::Interrupted { .. } => PENDING
             .with(|p| p.borrow_mut().take())
             .unwrap_or_else(|| pyo3::exceptions::PyKeyboardInterrupt::new_err(message)),

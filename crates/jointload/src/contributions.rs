@@ -15,32 +15,12 @@
 //!
 //! ## How each entry is computed
 //!
-//! Every source other than a muscle is a set of loads on the bodies. Two shapes cover all of
-//! them, and each entry is computed directly, in O(1), from per-sample suffix sums:
-//!
-//! * a **single-body load** — a force $\vec D$ (in the sense of the body loads'
-//!   $\vec D_i = m_i \vec a_{C_i} - m_i \vec g - \vec R_i$) and an own moment $M$ about $J_b$ on
-//!   body b: a weight, a contact, the own-link part of a θ̈_i or θ̇_i² term, the base's part of
-//!   the base acceleration. At joint k (Eqs. 9, 23 and 10, 24 with one load):
-//!
-//!   $$\vec\Phi^{dist}_{k-1,k} = -\mathbf 1_{k \le b}\\,\vec D,\quad
-//!   \tau^{dist}_k = \mathbf 1_{k \le b}\\,\big(M + (J_b - J_k)\times\vec D\big),$$
-//!   $$\vec\Phi^{prox}_{k-1,k} = \mathbf 1_{b < k}\\,\vec D,\quad
-//!   \tau^{prox}_k = \mathbf 1_{k \le b}\\,M - (J_n - J_{\max(k,b)})\times\vec D;$$
-//!
-//! * a **uniform acceleration** $\vec A$ of every body $j \ge q$ (load $m_j\vec A$ at $C_j$): what
-//!   θ̈_i ($\vec A = \ddot\theta_i l_i \hat w_i$, q = i+1), θ̇_i² ($\vec A = -\dot\theta_i^2 l_i \hat u_i$,
-//!   q = i+1) and the base acceleration (q = 1) do to the links distal to them. With
-//!   $\mu_p = \sum_{j \ge p} m_j$ and $\vec c_p = \sum_{j\ge p} m_j C_j$, and $p = \max(k, q)$:
-//!
-//!   $$\vec\Phi^{dist}_{k-1,k} = -\mu_p\vec A,\quad
-//!   \tau^{dist}_k = (\vec c_p - \mu_p J_k)\times\vec A,$$
-//!   $$\vec\Phi^{prox}_{k-1,k} = \mathbf 1_{k > q}\\,(\mu_q - \mu_k)\vec A,\quad
-//!   \tau^{prox}_k = \tau^{dist}_k - (J_n - J_k)\times\mu_q\vec A.$$
-//!
-//! Muscles act only through Eqs. (12) and (22): a muscle contributes its distal-end force
-//! $\vec F$ to $\vec\Phi_{k-1,k}$ and $(P - J_k)\times\vec F$ to $\tau^M_k$ at the joints it spans,
-//! and nothing to the required torque τ_k (Eqs. 23, 24 contain no muscle term).
+//! Every source other than a muscle is a set of loads on the bodies: a single-body load or a
+//! uniform acceleration of the links distal to a point, each evaluated at a joint in O(1)
+//! from per-sample suffix sums ([`crate::stages::sources`], where the formulas are written
+//! out). Muscles act only through Eqs. (12) and (22): a muscle contributes its distal-end
+//! force $\vec F$ to $\vec\Phi_{k-1,k}$ and $(P - J_k)\times\vec F$ to $\tau^M_k$ at the joints
+//! it spans, and nothing to the required torque τ_k (Eqs. 23, 24 contain no muscle term).
 //!
 //! ## Structural zeros
 //!
@@ -63,7 +43,7 @@
 //! differs from inverse dynamics'). A sample with a NaN or an infinity among its inputs has NaN in
 //! every entry.
 
-use crate::error::{earliest, Error, Result};
+use crate::error::{Error, Result};
 use crate::inputs::{Formulation, Inputs, Options};
 use crate::kernel::{run_block, BlockKernel, LaneScratch};
 use crate::lanes::{Isa, Lane, F, V};
@@ -71,8 +51,8 @@ use crate::model::Chain;
 use crate::outputs::{Buffers, Dims, Output, CONTRIBUTIONS};
 use crate::stages::kinematics::offsets;
 use crate::stages::mass_matrix::suffix_masses;
-use crate::stages::muscles::{self, coincident, COINCIDENT_TOLERANCE};
-use crate::stages::{body_loads, gather, Workspace};
+use crate::stages::sources::{single, uniform, SourceLoads};
+use crate::stages::{body_loads, Workspace};
 
 /// One source of joint load.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -85,6 +65,8 @@ pub enum Source {
     Muscle(usize),
     /// The θ̈_i terms of link i (1-based).
     AngularAcceleration(usize),
+    /// The ideal actuator torque at joint k (1-based), an input of the induced analysis.
+    JointTorque(usize),
     /// The θ̇_i² terms of link i (1-based).
     AngularVelocity(usize),
     /// The base acceleration.
@@ -99,7 +81,8 @@ impl Source {
             Source::Gravity(b) => format!("gravity:{}", chain.body_name(b)?),
             Source::Contact(c) => format!("contact:{}", chain.contact_names().get(c)?),
             Source::Muscle(m) => format!("muscle:{}", chain.muscle_names().get(m)?),
-            Source::AngularAcceleration(0) | Source::AngularVelocity(0) => return None,
+            Source::AngularAcceleration(0) | Source::AngularVelocity(0) | Source::JointTorque(0) => return None,
+            Source::JointTorque(k) => format!("torque:{}", chain.body_name(k)?),
             Source::AngularAcceleration(i) => format!("angular_acceleration:{}", chain.body_name(i)?),
             Source::AngularVelocity(i) => format!("angular_velocity:{}", chain.body_name(i)?),
             Source::BaseAcceleration => "base_acceleration".to_owned(),
@@ -245,22 +228,11 @@ pub fn contributions_into(
     )
 }
 
-/// Per-worker scratch of a block of samples: the stages' workspace, and per block the loads of
-/// every source and the staged rows of one joint.
+/// Per-worker scratch of a block of samples: the stages' workspace, the loads of every source,
+/// and the staged rows of one joint.
 struct Lanes<L> {
     ws: Workspace<L>,
-    /// c[p] = Σ_{j ≥ p} m_j C_j (world).
-    mc: Vec<V<L>>,
-    /// Per-muscle distal force and distal attachment point.
-    mf: Vec<(V<L>, V<L>)>,
-    /// Per-contact load D = −R and own moment about J_b.
-    cf: Vec<(V<L>, L)>,
-    /// Per link i (index i): the single-body load (D, M) of its weight, of its θ̈_i term and of
-    /// its θ̇_i² term, and the uniform accelerations of the θ̈_i and θ̇_i² terms on the bodies
-    /// distal to it.
-    weight: Vec<(V<L>, L)>,
-    acc: Vec<(V<L>, L, V<L>)>,
-    vel: Vec<(V<L>, V<L>)>,
+    loads: SourceLoads<L>,
     /// One joint's row of every source, staged before it is written to the block's samples.
     tau: Vec<L>,
     phi: Vec<V<L>>,
@@ -268,15 +240,9 @@ struct Lanes<L> {
 
 impl<L: Lane> Lanes<L> {
     fn new(chain: &Chain, ns: usize) -> Self {
-        let n = chain.n_links();
         Lanes {
             ws: Workspace::new(chain),
-            mc: vec![V::zero(); n + 2],
-            mf: vec![(V::zero(), V::zero()); chain.n_muscles()],
-            cf: vec![(V::zero(), L::zero()); chain.n_contacts()],
-            weight: vec![(V::zero(), L::zero()); n + 1],
-            acc: vec![(V::zero(), L::zero(), V::zero()); n + 1],
-            vel: vec![(V::zero(), V::zero()); n + 1],
+            loads: SourceLoads::new(chain),
             tau: vec![L::zero(); ns],
             phi: vec![V::zero(); ns],
         }
@@ -325,36 +291,13 @@ impl Kernel<'_> {
     /// A single-body load (D, M) on body b at joint k: (τ, Φ).
     #[inline(always)]
     fn single<L: Lane, const DISTAL: bool>(&self, j: &[V<L>], k: usize, b: usize, d: V<L>, m: L) -> (L, V<L>) {
-        let n = self.chain.n_links();
-        if DISTAL {
-            if k <= b {
-                (m + j[b].sub(j[k]).cross(d), d.neg())
-            } else {
-                (L::zero(), V::zero())
-            }
-        } else {
-            let own = if k <= b { m } else { L::zero() };
-            let tau = own - j[n].sub(j[k.max(b)]).cross(d);
-            (tau, if b < k { d } else { V::zero() })
-        }
+        single::<L, DISTAL>(self.chain.n_links(), j, k, b, d, m)
     }
 
     /// A uniform acceleration A of bodies q..=n at joint k: (τ, Φ).
     #[inline(always)]
     fn uniform<L: Lane, const DISTAL: bool>(&self, j: &[V<L>], mc: &[V<L>], k: usize, q: usize, a: V<L>) -> (L, V<L>) {
-        let n = self.chain.n_links();
-        let mu = &self.mu;
-        if q > n {
-            return (L::zero(), V::zero());
-        }
-        let p = k.max(q);
-        let tau_d = mc[p].sub(j[k].scale1(mu[p])).cross(a);
-        if DISTAL {
-            (tau_d, a.neg().scale1(mu[p]))
-        } else {
-            let phi = if k > q { a.scale1(mu[q] - mu[k]) } else { V::zero() };
-            (tau_d - j[n].sub(j[k]).cross(a.scale1(mu[q])), phi)
-        }
+        uniform::<L, DISTAL>(self.chain.n_links(), &self.mu, j, mc, k, q, a)
     }
 
     /// The loads of every source for the block, then each selected joint's row of every
@@ -373,67 +316,27 @@ impl Kernel<'_> {
         let ch = self.chain;
         let inp = &self.inputs;
         let n = ch.n_links();
-        let (l, mass, com, ic) = (ch.lengths(), ch.masses(), ch.coms(), ch.inertias());
+        let (mass, com) = (ch.masses(), ch.coms());
         let g = V::<L>::splat(ch.gravity());
         let mut bad = L::zero();
-        {
-            let ws = &mut sc.ws;
+        let err = {
+            let Lanes { ws, loads, .. } = &mut *sc;
             bad += L::load_rows(&mut ws.th[..n], inp.theta, s0, valid, n, 0);
             bad += L::load_rows(&mut ws.thd[..n], inp.theta_dot, s0, valid, n, 0);
             bad += L::load_rows(&mut ws.thdd[..n], inp.theta_ddot.unwrap_or_default(), s0, valid, n, 0);
             body_loads::positions(ws, ch);
             offsets(&ws.u, com, &mut ws.r, n);
-        }
-        let ws = &sc.ws;
-        let (u, j, r) = (&ws.u, &ws.j, &ws.r);
-        sc.mc[n + 1] = V::zero();
-        for p in (1..=n).rev() {
-            sc.mc[p] = sc.mc[p + 1].add(j[p].add(r[p]).scale1(mass[p]));
-        }
-        let nc = ch.n_contacts();
-        for c in 0..nc {
-            let (_, f, moment) = body_loads::contact(u, j, ch, inp, c, s0, valid, &mut bad);
-            sc.cf[c] = (f.neg(), -moment);
-        }
-        let mut err = Ok(());
-        let nm = ch.n_muscles();
-        for (mi, m) in ch.muscles().iter().enumerate() {
-            let t = inp.muscle_forces.map_or(L::zero(), |t| gather(&mut bad, t, s0, valid, nm, mi));
-            let (d, len, pd) = muscles::line(u, j, m);
-            let mut f = d.scale(t / len);
-            for lane in 0..L::WIDTH {
-                // No tension: no force (an exact zero); coincident attachments: reported, and
-                // no force where the line of action is undefined.
-                if t.get(lane) == 0.0 || len.get(lane) <= COINCIDENT_TOLERANCE {
-                    if t.get(lane) != 0.0 && lane < valid && !bad.get(lane).is_nan() {
-                        err = earliest(err, Err(coincident(ch, s0 + lane, mi, len.get(lane))));
-                    }
-                    f.x.set(lane, 0.0);
-                    f.y.set(lane, 0.0);
-                }
-            }
-            sc.mf[mi] = (f, pd);
-        }
-        let a_base = match inp.base_acceleration {
-            Some(a) => V { x: gather(&mut bad, a, s0, valid, 2, 0), y: gather(&mut bad, a, s0, valid, 2, 1) },
-            None => V::zero(),
+            loads.prepare(ws, ch, inp, true, s0, valid, &mut bad)
         };
-        // The per-link loads, once per block (every joint's entries are built from them).
-        for i in 1..=n {
-            let d = g.neg().scale1(mass[i]);
-            sc.weight[i] = (d, r[i].cross(d));
-            let w1 = ws.thdd[i - 1];
-            let d = r[i].perp().scale(w1 * mass[i]);
-            sc.acc[i] = (d, w1 * ic[i] + r[i].cross(d), u[i].perp().scale(w1 * l[i]));
-            let w2 = ws.thd[i - 1] * ws.thd[i - 1];
-            // The own-link centripetal force passes through J_i: no own moment.
-            sc.vel[i] = (r[i].neg().scale(w2 * mass[i]), u[i].neg().scale(w2 * l[i]));
-        }
         sc.ws.bad = bad;
+        let nc = ch.n_contacts();
+        let nm = ch.n_muscles();
 
         let ns = self.dims.sources;
         let (per_t, per_f, per_m) = (self.joints.len() * ns, 2 * self.joints.len() * ns, self.joints.len() * nm);
-        let Lanes { ws, mc, mf, cf, weight, acc, vel, tau, phi } = sc;
+        let Lanes { ws, loads, tau, phi } = sc;
+        let SourceLoads { mc, mf, cf, weight, acc, vel, a_base } = &*loads;
+        let a_base = *a_base;
         let j = &ws.j;
         for (jj, &k) in self.joints.iter().enumerate() {
             let (tau, phi) = (&mut tau[..ns], &mut phi[..ns]);

@@ -191,6 +191,34 @@ pub enum Error {
         tolerance: f64,
     },
 
+    /// The contacts held fixed in an induced analysis do not make a valid constraint set: they
+    /// leave the chain no freedom, or some of them are redundant (in every posture, or in the
+    /// posture of one sample).
+    #[error("constraints: expected {expected}, found {found}{}", at_sample(sample))]
+    InvalidConstraints {
+        /// What a valid constraint set is.
+        expected: String,
+        /// What was given, naming the contacts.
+        found: String,
+        /// The first sample in which the set is redundant, when it depends on the posture.
+        sample: Option<usize>,
+    },
+
+    /// A load was given for a contact that is held fixed (its force is solved for).
+    #[error("{argument}: expected 0 for contact {contact} ({name:?}), which is constrained (its load is solved for), found {found} at sample {sample}")]
+    ConstrainedContactLoad {
+        /// `contact_forces` or `contact_moments`.
+        argument: &'static str,
+        /// Index of the contact.
+        contact: usize,
+        /// Its name.
+        name: String,
+        /// First offending sample (flattened batch index).
+        sample: usize,
+        /// The value given.
+        found: f64,
+    },
+
     /// The batch was stopped by the registered interrupt check (Ctrl-C in Python) before it
     /// finished: the samples before `completed` have been written, the others not.
     #[error("interrupted after {completed} samples")]
@@ -275,8 +303,10 @@ impl Error {
     /// The first sample this error is about, for errors found while evaluating a batch.
     pub fn sample(&self) -> Option<usize> {
         match self {
-            Error::NegativeTension { sample, .. } | Error::CoincidentAttachments { sample, .. } => Some(*sample),
-            Error::SingularMassMatrix { sample, .. } => *sample,
+            Error::NegativeTension { sample, .. }
+            | Error::CoincidentAttachments { sample, .. }
+            | Error::ConstrainedContactLoad { sample, .. } => Some(*sample),
+            Error::SingularMassMatrix { sample, .. } | Error::InvalidConstraints { sample, .. } => *sample,
             _ => None,
         }
     }
@@ -292,13 +322,15 @@ impl Error {
             | Error::BodyIndexOutOfRange { .. }
             | Error::MuscleOnOneBody { .. }
             | Error::DuplicateName { .. }
-            | Error::SingularMassMatrix { .. } => ErrorKind::Model,
+            | Error::SingularMassMatrix { .. }
+            | Error::InvalidConstraints { .. } => ErrorKind::Model,
             Error::Shape { .. } => ErrorKind::Shape,
             Error::NegativeTension { .. }
             | Error::CoincidentAttachments { .. }
             | Error::InvalidOption { .. }
             | Error::MissingInput { .. }
-            | Error::UnusedInput { .. } => ErrorKind::Input,
+            | Error::UnusedInput { .. }
+            | Error::ConstrainedContactLoad { .. } => ErrorKind::Input,
             Error::Interrupted { .. } => ErrorKind::Interrupted,
         }
     }

@@ -263,4 +263,7 @@ impl Uses {
     /// Forward dynamics: torques given (zero by default), θ̈ computed.
     pub const FORWARD_DYNAMICS: Uses =
         Uses { algorithm: "forward dynamics", theta_ddot: Use::Unused, joint_torque: Use::Optional };
+    /// The induced analysis: as forward dynamics.
+    pub const INDUCED: Uses =
+        Uses { algorithm: "the induced analysis", theta_ddot: Use::Unused, joint_torque: Use::Optional };
 }

@@ -61,7 +61,9 @@
 //! over the number type of a [`lanes::Lane`]: `f64` for one sample, a SIMD vector for a block of
 //! samples, the instruction set chosen at run time. [`mod@inverse_dynamics`] composes all of
 //! them at the given θ̈; [`mod@contributions`] splits the loads by source; [`dynamics`] builds
-//! the mass matrix, moment arms and forward dynamics on them. Every output of every
+//! the mass matrix, moment arms and forward dynamics on them; [`mod@induced`] splits the
+//! accelerations, joint forces and constraint forces among the sources through the mass
+//! matrix, so that a muscle loads the joints it does not span. Every output of every
 //! algorithm is declared once in the [`outputs`] registry, and every batched algorithm runs on
 //! one driver, [`par`] (chunks, threads, per-worker scratch, the first error). The [`paper`]
 //! module holds literal, per-sample transcriptions of the numbered equations with the paper's
@@ -119,6 +121,7 @@ pub mod contributions;
 pub mod dynamics;
 pub mod error;
 pub mod frames;
+pub mod induced;
 pub mod inputs;
 pub mod inverse_dynamics;
 pub mod kernel;
@@ -140,6 +143,7 @@ pub use dynamics::{
     forward_dynamics, forward_dynamics_into, mass_matrix, mass_matrix_into, moment_arms, moment_arms_into, Coordinates,
 };
 pub use error::{Error, ErrorKind, Extent, Result};
+pub use induced::{induced, induced_into, Induced};
 pub use inputs::{Formulation, Inputs, Options, Parallelism, PointFrame, Uses};
 pub use inverse_dynamics::{inverse_dynamics, inverse_dynamics_into, inverse_dynamics_scalar_into};
 pub use model::{polar, Attachment, Base, BodyRef, Chain, ChainSpec, Contact, Link, Muscle, DEFAULT_GRAVITY};

@@ -25,8 +25,10 @@ pub enum Axis {
     SelectedJoint,
     /// One entry per muscle (`M`), in model order.
     Muscle,
-    /// One entry per source of joint load (`S`), in the order of the contributions' sources.
+    /// One entry per source of joint load (`S`), in the order of the algorithm's sources.
     Source,
+    /// One entry per constrained contact of an induced analysis (`K`), in the order given.
+    Constraint,
     /// The two world-frame components of a vector, X then Y.
     Xy,
 }
@@ -40,6 +42,7 @@ impl Axis {
             Axis::SelectedJoint => "joint",
             Axis::Muscle => "muscle",
             Axis::Source => "source",
+            Axis::Constraint => "constraint",
             Axis::Xy => "xy",
         }
     }
@@ -56,12 +59,14 @@ pub struct Dims {
     pub selected_joints: usize,
     /// Sources, S.
     pub sources: usize,
+    /// Constrained contacts, K.
+    pub constraints: usize,
 }
 
 impl Dims {
     /// The dimensions of a chain, with no joint selection and no sources.
     pub fn of(chain: &Chain) -> Dims {
-        Dims { links: chain.n_links(), muscles: chain.n_muscles(), selected_joints: 0, sources: 0 }
+        Dims { links: chain.n_links(), muscles: chain.n_muscles(), ..Default::default() }
     }
     /// The size of an axis.
     pub fn size(&self, axis: Axis) -> usize {
@@ -70,6 +75,7 @@ impl Dims {
             Axis::SelectedJoint => self.selected_joints,
             Axis::Muscle => self.muscles,
             Axis::Source => self.sources,
+            Axis::Constraint => self.constraints,
             Axis::Xy => 2,
         }
     }
@@ -133,7 +139,25 @@ registry! {
         "R_km = ∂τ^M_k/∂T_m: the moment about J_k of a unit tension of muscle m (Eq. 22 per unit tension); exactly 0 where m does not span k.";
     ThetaDdot "theta_ddot" [Link] "rad/s²"
         "θ̈: the angular accelerations the loads and the applied joint torques produce.";
+    ThetaDdotContributions "theta_ddot_contributions" [Link, Source] "rad/s²"
+        "Each source's part of θ̈ in an induced analysis: θ̈_s = M⁻¹ Q_s, with the constraint forces it induces.";
+    InducedJointForce "induced_joint_force" [SelectedJoint, Xy] "N"
+        "Φ_{k−1,k} at the selected joints in an induced analysis (world frame, as joint_force): the joint force at the induced accelerations, with the constraint forces.";
+    ConstraintForce "constraint_force" [Constraint, Xy] "N"
+        "The force of the world on the body of each constrained contact, at its point, that holds the point fixed (world frame).";
+    ConstraintForceContributions "constraint_force_contributions" [Constraint, Source, Xy] "N"
+        "Each source's part of constraint_force.";
 }
+
+/// The outputs of an induced analysis: the totals, then the per-source parts.
+pub const INDUCED: [Output; 6] = [
+    Output::ThetaDdot,
+    Output::InducedJointForce,
+    Output::ConstraintForce,
+    Output::ThetaDdotContributions,
+    Output::JointForceContributions,
+    Output::ConstraintForceContributions,
+];
 
 /// How many outputs there are.
 pub const COUNT: usize = REGISTRY.len();
@@ -187,6 +211,7 @@ impl Output {
             Axis::SelectedJoint => "joints",
             Axis::Muscle => "muscles",
             Axis::Source => "sources",
+            Axis::Constraint => "constraints",
             Axis::Xy => "2",
         };
         std::iter::once("samples").chain(self.spec().axes.iter().map(axis)).collect::<Vec<_>>().join(" x ")
@@ -353,7 +378,7 @@ mod tests {
             assert_eq!(spec.output as usize, i, "{}", spec.name);
             assert_eq!(Output::from_name(spec.name), Some(spec.output));
         }
-        let dims = Dims { links: 3, muscles: 2, selected_joints: 2, sources: 13 };
+        let dims = Dims { links: 3, muscles: 2, selected_joints: 2, sources: 13, constraints: 1 };
         assert_eq!(Output::JointForceContributions.per_sample(&dims), 2 * 13 * 2);
         assert_eq!(Output::MassMatrix.tail(&dims), vec![3, 3]);
         assert_eq!(Output::MomentArms.layout(), "samples x links x muscles");

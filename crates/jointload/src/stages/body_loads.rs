@@ -86,6 +86,12 @@ pub fn positions<L: Lane>(ws: &mut Workspace<L>, chain: &Chain) {
     joint_positions(&ws.u, chain.lengths(), &mut ws.j, n);
 }
 
+/// Whether [`block`] computes the joint positions `j` for these inputs (it does when they
+/// place contact points or muscle attachments).
+pub fn needs_positions(inputs: &Inputs<'_>) -> bool {
+    has_contacts(inputs) || inputs.muscle_forces.is_some()
+}
+
 /// Whether the inputs carry any contact load or point (contacts are then read and applied).
 pub fn has_contacts(inputs: &Inputs<'_>) -> bool {
     inputs.contact_forces.is_some() || inputs.contact_moments.is_some() || inputs.contact_points.is_some()
@@ -120,7 +126,27 @@ pub fn contact<L: Lane>(
         Some(mm) => gather(bad, mm, s0, valid, nc, c),
         None => L::zero(),
     };
-    let p = match inp.contact_points {
+    let p = contact_point(u, j, chain, inp, c, s0, valid, bad);
+    (b, r, p.sub(j[b]).cross(r) + free)
+}
+
+/// The world position of contact `c`'s point in the block: the inputs' per-sample point when
+/// given (read into `bad`), else the model's. Needs `u` and `j`.
+#[allow(clippy::too_many_arguments)] // as `contact`
+#[inline(always)]
+pub fn contact_point<L: Lane>(
+    u: &[V<L>],
+    j: &[V<L>],
+    chain: &Chain,
+    inp: &Inputs<'_>,
+    c: usize,
+    s0: usize,
+    valid: usize,
+    bad: &mut L,
+) -> V<L> {
+    let nc = chain.n_contacts();
+    let b = chain.contact_bodies()[c];
+    match inp.contact_points {
         Some(p) => {
             let q = V { x: gather(bad, p, s0, valid, 2 * nc, 2 * c), y: gather(bad, p, s0, valid, 2 * nc, 2 * c + 1) };
             match inp.contact_point_frame {
@@ -129,8 +155,7 @@ pub fn contact<L: Lane>(
             }
         }
         None => world(u, j, b, V::splat(chain.contact_points()[c])),
-    };
-    (b, r, p.sub(j[b]).cross(r) + free)
+    }
 }
 
 /// The contacts' forces into `d` and their moments about $J_b$ into `m_own`. Needs `j`.
@@ -162,7 +187,7 @@ pub fn block<L: Lane, const KEEP_R: bool>(
     let n = chain.n_links();
     let has_contacts = has_contacts(inp);
     // Joint positions are needed only to place contact points and muscle attachments.
-    let need_j = has_contacts || inp.muscle_forces.is_some();
+    let need_j = needs_positions(inp);
     let mut bad = L::zero();
     let g = gravity(chain, inp, s0, valid, &mut bad);
     bad += L::load_rows(&mut ws.th[..n], inp.theta, s0, valid, n, 0);

@@ -17,6 +17,7 @@
 //! neither picks up rounding from loads it does not use (the base's, in the distal form).
 //! The cost is O(n) per sample.
 
+use super::kinematics::{com_acceleration, next_joint_acceleration};
 use super::Workspace;
 use crate::inputs::Formulation;
 use crate::lanes::{Lane, V};
@@ -57,5 +58,34 @@ pub fn joint_loads<L: Lane>(ws: &mut Workspace<L>, l: &[f64], n: usize, formulat
             }
             p
         }
+    }
+}
+
+/// The joint forces that accelerations θ̈ alone require (no velocity, no gravity, no other
+/// load), distal form: $\vec\Phi_{k-1,k} = -\sum_{i \ge k} m_i\,\vec a_{C_i}$ with the θ̈ part
+/// of the centre-of-mass accelerations (Eq. 5), into `phi[k]` for k = 1..=n. Needs the link
+/// directions `u` and centre-of-mass offsets `r`; O(n).
+#[inline(always)]
+pub fn inertial_joint_forces<L: Lane>(
+    u: &[V<L>],
+    r: &[V<L>],
+    lengths: &[f64],
+    masses: &[f64],
+    thdd: &[L],
+    phi: &mut [V<L>],
+) {
+    let n = thdd.len();
+    let (u, r, l, m, phi) = (&u[1..=n], &r[1..=n], &lengths[1..=n], &masses[1..=n], &mut phi[1..=n]);
+    // The forward pass stores m_i a_Ci; the backward pass sums them from the distal end.
+    let mut aj = V::zero();
+    for i in 0..n {
+        let w1 = thdd[i];
+        phi[i] = com_acceleration(aj, r[i], w1, L::zero()).scale1(m[i]);
+        aj = next_joint_acceleration(aj, u[i], u[i].perp(), l[i], w1, L::zero());
+    }
+    let mut s = V::zero();
+    for p in phi.iter_mut().rev() {
+        s = s.add(*p);
+        *p = s.neg();
     }
 }

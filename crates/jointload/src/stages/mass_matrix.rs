@@ -104,76 +104,100 @@ pub fn assemble<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, mu: &[f64]) {
     }
 }
 
-/// Factor `mm` = L Lᵀ in place (L in the lower triangle, the upper one left as it was) and
-/// solve M x = `rhs` in place. A lane whose pivot k falls to [`PIVOT_TOLERANCE`] of its
-/// diagonal entry is singular: it gets NaN, and the first such lane among the `valid` ones
-/// whose inputs are finite is reported.
+/// Factor the symmetric positive definite `n × n` matrix `a` (row-major, lower triangle
+/// read) = L Lᵀ in place: L in the lower triangle, the upper one left as it was. A lane
+/// whose pivot k falls to [`PIVOT_TOLERANCE`] of its diagonal entry (or is NaN) has no
+/// factor: its pivot is set to NaN (so that every solve in that lane is NaN) and
+/// `singular(k, lane)` is called, for the first such pivot of each lane.
 #[inline(always)]
-pub fn factor_and_solve<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, s0: usize, valid: usize) -> Result<()> {
-    let n = chain.n_links();
-    let Workspace { mm, rhs, bad, .. } = ws;
-    let mut err = Ok(());
+pub fn cholesky<L: Lane>(a: &mut [L], n: usize, mut singular: impl FnMut(usize, usize)) {
+    // One bit per lane: whether it has failed already.
+    let mut failed = 0u64;
     for k in 0..n {
         let row_k = k * n;
-        let mut s = mm[row_k + k];
+        let mut s = a[row_k + k];
         for p in 0..k {
-            s -= mm[row_k + p] * mm[row_k + p];
+            s -= a[row_k + p] * a[row_k + p];
         }
-        let diag = mm[row_k + k];
+        let diag = a[row_k + k];
         for lane in 0..L::WIDTH {
             // NaN compares false: a NaN pivot is singular too.
             let positive = s.get(lane) > PIVOT_TOLERANCE * diag.get(lane);
             if !positive {
-                if lane < valid && !bad.get(lane).is_nan() {
-                    err = earliest(err, Err(singular_at(chain, k, s0 + lane)));
+                if failed >> lane & 1 == 0 {
+                    failed |= 1 << lane;
+                    singular(k, lane);
                 }
                 s.set(lane, f64::NAN);
             }
         }
         let lkk = s.sqrt();
-        mm[row_k + k] = lkk;
+        a[row_k + k] = lkk;
         let inv = L::splat(1.0) / lkk;
         for i in k + 1..n {
             let row_i = i * n;
-            let mut x = mm[row_i + k];
+            let mut x = a[row_i + k];
             for p in 0..k {
-                x -= mm[row_i + p] * mm[row_k + p];
+                x -= a[row_i + p] * a[row_k + p];
             }
-            mm[row_i + k] = x * inv;
+            a[row_i + k] = x * inv;
         }
     }
-    // L y = b, then Lᵀ x = y.
+}
+
+/// Solve L Lᵀ x = `rhs` in place with the factor of [`cholesky`].
+#[inline(always)]
+pub fn cholesky_solve<L: Lane>(a: &[L], n: usize, rhs: &mut [L]) {
     let rhs = &mut rhs[..n];
     for i in 0..n {
         let mut x = rhs[i];
         for p in 0..i {
-            x -= mm[i * n + p] * rhs[p];
+            x -= a[i * n + p] * rhs[p];
         }
-        rhs[i] = x / mm[i * n + i];
+        rhs[i] = x / a[i * n + i];
     }
     for i in (0..n).rev() {
         let mut x = rhs[i];
         for p in i + 1..n {
-            x -= mm[p * n + i] * rhs[p];
+            x -= a[p * n + i] * rhs[p];
         }
-        rhs[i] = x / mm[i * n + i];
+        rhs[i] = x / a[i * n + i];
     }
+}
+
+/// Factor the assembled `mm` ([`cholesky`]) and solve M x = `rhs` in place: the dense
+/// reference of [`solve_chain`]. A singular lane among the `valid` ones whose inputs are
+/// finite is reported (the first such sample).
+#[inline(always)]
+pub fn factor_and_solve<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, s0: usize, valid: usize) -> Result<()> {
+    let n = chain.n_links();
+    let Workspace { mm, rhs, bad, .. } = ws;
+    let mut err = Ok(());
+    let bad = *bad;
+    cholesky(mm, n, |k, lane| {
+        if lane < valid && !bad.get(lane).is_nan() {
+            err = earliest(std::mem::replace(&mut err, Ok(())), Err(singular_at(chain, k, s0 + lane)));
+        }
+    });
+    cholesky_solve(mm, n, rhs);
     err
 }
 
-/// Solve M x = `rhs` in place in O(n), without forming M (see the module docs): needs `u` and
-/// `r`; `mu` from [`suffix_masses`]. Pivots are checked as in [`factor_and_solve`].
+/// Factor M in O(n), without forming it (see the module docs): the generators q_k, g_k and
+/// pivots L_kk into `chol`. Needs `u` and `r`; `mu` from [`suffix_masses`]. A lane whose
+/// pivot falls to [`PIVOT_TOLERANCE`] of its diagonal entry gets a NaN pivot (every solve in
+/// it is NaN), and the first such lane among the `valid` ones whose inputs are finite is
+/// reported.
 #[inline(always)]
-pub fn solve_chain<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, mu: &[f64], s0: usize, valid: usize) -> Result<()> {
+pub fn factor_chain<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, mu: &[f64], s0: usize, valid: usize) -> Result<()> {
     let n = chain.n_links();
     let (l, m, ic) = (&chain.lengths()[..=n], &chain.masses()[..=n], &chain.inertias()[..=n]);
-    let Workspace { u, r, rhs, bad, chol, .. } = ws;
-    let (u, r, rhs) = (&u[..=n], &r[..=n], &mut rhs[..n]);
+    let Workspace { u, r, bad, chol, .. } = ws;
+    let (u, r) = (&u[..=n], &r[..=n]);
     chol.resize(n + 1, (V::zero(), V::zero(), L::zero()));
     let mut err = Ok(());
-    // S = Σ g gᵀ (symmetric 2 × 2) and t = Σ g_j y_j, over the links done.
+    // S = Σ g gᵀ (symmetric 2 × 2) over the links done.
     let (mut sxx, mut sxy, mut syy) = (L::zero(), L::zero(), L::zero());
-    let mut t = V::zero();
     for k in 1..=n {
         let p = u[k].scale1(l[k]);
         let q = u[k].scale1(mu[k + 1] * l[k]).add(r[k].scale1(m[k]));
@@ -192,21 +216,41 @@ pub fn solve_chain<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, mu: &[f64], s0
         }
         let lkk = s.sqrt();
         let g = p.sub(sq).scale(L::splat(1.0) / lkk);
-        let y = (rhs[k - 1] - q.dot(t)) / lkk;
-        rhs[k - 1] = y;
-        t = t.add(g.scale(y));
         sxx += g.x * g.x;
         sxy += g.x * g.y;
         syy += g.y * g.y;
         chol[k] = (q, g, lkk);
     }
-    let mut w = V::zero();
-    for j in (1..=n).rev() {
-        let (q, g, ljj) = chol[j];
-        let x = (rhs[j - 1] - g.dot(w)) / ljj;
-        rhs[j - 1] = x;
-        w = w.add(q.scale(x));
+    err
+}
+
+/// Solve M x = `rhs` (n values) in place with the factor of [`factor_chain`]: two O(n)
+/// passes, each carrying one running 2-vector.
+#[inline(always)]
+pub fn solve_factored<L: Lane>(chol: &[(V<L>, V<L>, L)], rhs: &mut [L]) {
+    let n = chol.len() - 1;
+    let (chol, rhs) = (&chol[1..=n], &mut rhs[..n]);
+    let mut t = V::zero();
+    for (y, &(q, g, lkk)) in rhs.iter_mut().zip(chol) {
+        let v = (*y - q.dot(t)) / lkk;
+        *y = v;
+        t = t.add(g.scale(v));
     }
+    let mut w = V::zero();
+    for (x, &(q, g, ljj)) in rhs.iter_mut().zip(chol).rev() {
+        let v = (*x - g.dot(w)) / ljj;
+        *x = v;
+        w = w.add(q.scale(v));
+    }
+}
+
+/// Solve M x = `rhs` in place in O(n), without forming M: [`factor_chain`], then
+/// [`solve_factored`].
+#[inline(always)]
+pub fn solve_chain<L: Lane>(ws: &mut Workspace<L>, chain: &Chain, mu: &[f64], s0: usize, valid: usize) -> Result<()> {
+    let err = factor_chain(ws, chain, mu, s0, valid);
+    let n = chain.n_links();
+    solve_factored(&ws.chol[..=n], &mut ws.rhs[..n]);
     err
 }
 

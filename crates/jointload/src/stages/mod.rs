@@ -23,6 +23,7 @@ pub mod joint_loads;
 pub mod kinematics;
 pub mod mass_matrix;
 pub mod muscles;
+pub mod sources;
 
 /// Per-worker scratch of a block of samples: lane vectors per body, per joint and per muscle.
 /// Per-body vectors are indexed by body (0 is the base, `1..=n` the links) with one spare
