@@ -3,7 +3,7 @@
 //! columns are the source (or muscle) labels; and the core's rule of which joint a name means.
 
 use jointload::frames::{resolve_joint_forces, Side};
-use jointload::table::{contribution_row, contributions_table, Arrays, Component, Table};
+use jointload::table::{contribution_row, contributions_table, Arrays, Component, Table, Totals};
 use jointload::{
     contributions, inverse_dynamics, source_labels, Base, Chain, ChainSpec, Contributions, Formulation, Link, Options,
     Outputs, Parallelism,
@@ -44,8 +44,10 @@ fn arrays_of<'a>(
     Arrays {
         theta: &case.theta,
         joints: &con.joints,
+        sources: &con.sources,
         contributions: parts,
         total: with_total.then_some(total.as_slice()),
+        totals: Totals::AllJoints,
     }
 }
 

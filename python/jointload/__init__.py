@@ -43,6 +43,12 @@ joint, component)`` tabulates one joint output by source (pandas if installed), 
                                  muscle_forces=[[150.0], [120.0]], contributions=True)
     res.contributions_table("forearm", "shear")   # elbow shear on the forearm, by source
 
+Induced loads: ``chain.induced(theta, theta_dot, ..., constraints=["ground"])`` splits the
+accelerations, the joint forces and the reactions of contacts held fixed among the sources
+through the mass matrix, so that a muscle loads the joints it does not span (``Induced``:
+``theta_ddot_contributions``, ``joint_force_contributions``, ``constraint_force_contributions``,
+``contributions_table``; ``plot_contributions`` draws it too).
+
 ``outputs=("joint_torque", "joint_force")`` computes only those outputs (faster for large
 batches); the others are None.
 """
@@ -56,6 +62,7 @@ from jointload._jointload import (
     Chain,
     Contact,
     ForwardDynamics,
+    Induced,
     InputError,
     InverseDynamics,
     JointloadError,
@@ -77,6 +84,7 @@ __all__ = [
     "Chain",
     "Contact",
     "ForwardDynamics",
+    "Induced",
     "InputError",
     "InverseDynamics",
     "JointloadError",

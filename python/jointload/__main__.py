@@ -1,4 +1,5 @@
-"""Command line: ``python -m jointload demo`` (or the ``jointload`` console script)."""
+"""Command line: ``python -m jointload demo`` and ``python -m jointload landing`` (or the
+``jointload`` console script)."""
 
 from __future__ import annotations
 
@@ -31,7 +32,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         help=f"where to write the PNG of the shares of the knee shear (needs matplotlib; default {DEFAULT_PLOT})",
     )
     plot.add_argument("--no-plot", action="store_true", help="do not write the plot")
+    landing = commands.add_parser(
+        "landing", help="single-leg landing: each muscle's induced knee load, spanning the knee or not"
+    )
+    landing.add_argument("--body-mass", type=float, default=75.0, metavar="KG", help="body mass (default 75 kg)")
+    landing.add_argument("--stature", type=float, default=1.75, metavar="M", help="stature (default 1.75 m)")
     args = parser.parse_args(argv)
+    if args.command == "landing":
+        from jointload.landing import report as landing_report
+
+        print(landing_report(args.body_mass, args.stature))
+        return 0
     if args.command == "demo":
         from jointload.demo import leg_extension, report, write_shear_plot
 

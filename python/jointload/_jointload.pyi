@@ -10,6 +10,7 @@ __all__ = [
     "Chain",
     "Contact",
     "ForwardDynamics",
+    "Induced",
     "InputError",
     "InverseDynamics",
     "JointloadError",
@@ -62,6 +63,7 @@ _Output = Literal[
     "com_acceleration",
 ]
 _Component = Literal["torque", "force_x", "force_y", "compression", "shear", "muscle_torque"]
+_ForceComponent = Literal["force_x", "force_y", "compression", "shear"]
 
 def polar(r: float, angle: float) -> tuple[float, float]:
     """(r cos(angle), r sin(angle)): a point in polar form in a link frame."""
@@ -205,6 +207,22 @@ class Chain:
         base_acceleration: ArrayLike | None = None,
         threads: int | None = None,
     ) -> ForwardDynamics: ...
+    def induced(
+        self,
+        theta: ArrayLike,
+        theta_dot: ArrayLike,
+        joint_torque: ArrayLike | None = None,
+        *,
+        muscle_forces: ArrayLike | None = None,
+        contact_forces: ArrayLike | None = None,
+        contact_points: ArrayLike | None = None,
+        contact_point_frame: Literal["link", "world"] = "link",
+        contact_moments: ArrayLike | None = None,
+        base_acceleration: ArrayLike | None = None,
+        constraints: str | Iterable[str] | None = None,
+        joints: int | str | Iterable[int | str] | None = None,
+        threads: int | None = None,
+    ) -> Induced: ...
     def __reduce__(self) -> tuple[Any, tuple[str]]: ...
     def __eq__(self, value: object, /) -> bool: ...
 
@@ -238,6 +256,8 @@ class InverseDynamics:
     def n_links(self) -> int: ...
     @property
     def formulation(self) -> Literal["distal", "proximal"]: ...
+    @property
+    def body_names(self) -> tuple[str, ...]: ...
     def joint_force_in_link_frame(
         self,
         on: Literal["distal", "proximal"] = "distal",
@@ -266,3 +286,49 @@ class ForwardDynamics:
     def batch_shape(self) -> tuple[int, ...]: ...
     @property
     def n_links(self) -> int: ...
+
+@final
+class Induced:
+    @property
+    def theta_ddot(self) -> _Array: ...
+    @property
+    def joint_force(self) -> _Array: ...
+    @property
+    def constraint_force(self) -> _Array: ...
+    @property
+    def theta_ddot_contributions(self) -> _Array: ...
+    @property
+    def joint_force_contributions(self) -> _Array: ...
+    @property
+    def constraint_force_contributions(self) -> _Array: ...
+    @property
+    def sources(self) -> tuple[str, ...]: ...
+    @property
+    def joints(self) -> tuple[int, ...]: ...
+    @property
+    def constraints(self) -> tuple[str, ...]: ...
+    @property
+    def batch_shape(self) -> tuple[int, ...]: ...
+    @property
+    def n_links(self) -> int: ...
+    @property
+    def body_names(self) -> tuple[str, ...]: ...
+    def joint_force_in_link_frame(
+        self,
+        on: Literal["distal", "proximal"] = "distal",
+        frame_angle: ArrayLike | None = None,
+    ) -> _Array: ...
+    def joint_force_contributions_in_link_frame(
+        self,
+        on: Literal["distal", "proximal"] = "distal",
+        frame_angle: ArrayLike | None = None,
+    ) -> _Array: ...
+    # A pandas.DataFrame when pandas is installed, else a numpy structured array.
+    def contributions_table(
+        self,
+        joint: int | str,
+        component: _ForceComponent,
+        *,
+        on: Literal["distal", "proximal"] | None = None,
+        frame_angle: SupportsFloat | None = None,
+    ) -> Any: ...

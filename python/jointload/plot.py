@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-    from jointload import InverseDynamics
+    from jointload import Induced, InverseDynamics
 
 __all__ = ["plot_contributions"]
 
@@ -48,10 +48,9 @@ def _columns(table: Any) -> tuple[list[str], NDArray[np.float64]]:
     return [str(c) for c in table.columns], table.to_numpy(dtype=np.float64)
 
 
-def _describe(res: InverseDynamics, k: int, component: str, on: str) -> tuple[str, str]:
+def _describe(res: InverseDynamics | Induced, k: int, component: str, on: str) -> tuple[str, str]:
     """(y-axis label, title) for joint k."""
-    sources = res.sources or ()
-    bodies = [s.split(":", 1)[1] for s in sources if s.startswith("gravity:")]  # base, then links
+    bodies = list(res.body_names)  # base, then links
     between = f" ({bodies[k - 1]}–{bodies[k]})" if len(bodies) > k else ""
     side = ""
     if component in ("compression", "shear") and len(bodies) > k:
@@ -64,11 +63,12 @@ def _describe(res: InverseDynamics, k: int, component: str, on: str) -> tuple[st
         "compression": "compression",
         "shear": "shear",
     }[component]
-    return f"{what}{side} ({_UNITS[component]})", f"Contributions to the {what}{side} at joint {k}{between}"
+    kind = "Induced contributions" if type(res).__name__ == "Induced" else "Contributions"
+    return f"{what}{side} ({_UNITS[component]})", f"{kind} to the {what}{side} at joint {k}{between}"
 
 
 def plot_contributions(
-    res: InverseDynamics,
+    res: InverseDynamics | Induced,
     joint: int | str,
     component: Component,
     ax: Axes | None = None,
@@ -79,10 +79,11 @@ def plot_contributions(
 ) -> Axes:
     """Stacked contributions of each source to one joint output over the samples.
 
-    res: a result of ``Chain.inverse_dynamics(..., contributions=True)`` with a 1-D batch
-    (one axis of samples, e.g. time); other batch shapes raise ValueError (slice the inputs).
-    joint, component: as ``res.contributions_table`` ("torque", "force_x", "force_y",
-    "compression", "shear" or "muscle_torque"); on and frame_angle are used for "compression"
+    res: a result of ``Chain.inverse_dynamics(..., contributions=True)`` or of
+    ``Chain.induced(...)`` with a 1-D batch (one axis of samples, e.g. time); other batch shapes
+    raise ValueError (slice the inputs). joint, component: as ``res.contributions_table``
+    ("torque", "force_x", "force_y", "compression", "shear" or "muscle_torque"; an induced
+    result has the four force components only); on and frame_angle are used for "compression"
     and "shear" only. ax: the Axes to draw on (a new figure when None). time: (N,) x values,
     in s (default: the sample index). top: keep the `top` sources of largest peak |value| and
     lump the others into "other" (default: every source).
@@ -105,7 +106,9 @@ def plot_contributions(
         raise ValueError(f"top: expected None or an integer >= 1, found {top!r}")
     link_frame = component in ("compression", "shear")
     extra: dict[str, Any] = {"on": on, "frame_angle": frame_angle} if link_frame else {}
-    names, values = _columns(res.contributions_table(joint, component, **extra))
+    # Both results take these components (an induced one refuses the torques with an InputError).
+    table_of: Any = res.contributions_table
+    names, values = _columns(table_of(joint, component, **extra))
     labels, parts, total = names[:-1], values[:, :-1], values[:, -1]
     n = len(total)
     if time is None:
@@ -143,8 +146,7 @@ def plot_contributions(
     k = joint if isinstance(joint, (int, np.integer)) else None
     if k is None:
         # A link name: its proximal joint; the table accepted it, so it is one of res.joints.
-        bodies = [s.split(":", 1)[1] for s in (res.sources or ()) if s.startswith("gravity:")]
-        k = bodies.index(str(joint))
+        k = list(res.body_names).index(str(joint))
     ylabel, title = _describe(res, int(k), component, on)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)

@@ -21,11 +21,11 @@
 use std::sync::Arc;
 
 use jointload::error::{fmt_shape, Extent};
-use jointload::frames::{resolve_joint_forces, Side};
+use jointload::frames::Side;
 use jointload::outputs::{Dims, CONTRIBUTIONS, COUNT, INVERSE_DYNAMICS};
-use jointload::table::{contribution_row, contributions_table, Arrays, Component, Table};
+use jointload::table::{contribution_row, contributions_table, Arrays, Component, Totals};
 use jointload::{
-    contributions_into, inverse_dynamics_into, source_labels, Buffers, Chain, Formulation, Options, Output,
+    contributions_into, inverse_dynamics_into, source_labels, sources, Buffers, Chain, Formulation, Options, Output,
 };
 use numpy::prelude::*;
 use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyReadwriteArrayDyn};
@@ -40,6 +40,7 @@ use crate::model::type_name;
 use crate::options::{
     joint_number, parse_formulation, parse_frame_angle, parse_joints, parse_point_frame, parse_side, parse_threads,
 };
+use crate::results::{resolve, table_frame, tabulate};
 
 /// The names of the inverse-dynamics outputs, from the core's registry.
 pub fn output_names() -> Vec<&'static str> {
@@ -491,8 +492,7 @@ impl PyInverseDynamics {
         )
     }
 
-    /// Resolve `forces` (N x J x per_joint x 2, world frame, Phi_(k-1,k)) as (compression,
-    /// shear) on one side of the joints `joints`, detached: the core's `resolve_joint_forces`.
+    /// Resolve `forces` (N x J x per_joint x 2) in link frames ([`crate::results::resolve`]).
     fn resolve(
         &self,
         py: Python<'_>,
@@ -502,20 +502,7 @@ impl PyInverseDynamics {
         side: Side,
         angles: Option<&[f64]>,
     ) -> PyResult<Vec<f64>> {
-        let len = self.n_samples() * self.n_links;
-        let guard = self.theta.as_ref().map(|a| view(py, a, len, "theta")).transpose()?;
-        let theta: &[f64] = match &guard {
-            Some(g) => g.as_slice()?,
-            None => &[],
-        };
-        let chain = &self.chain;
-        let out = py.detach(|| {
-            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                let mut out = vec![0.0; forces.len()];
-                resolve_joint_forces(chain, theta, joints, per_joint, forces, side, angles, &mut out).map(|()| out)
-            }))
-        });
-        out.map_err(|_| internal_error())?.map_err(to_py)
+        resolve(py, &self.chain, self.theta.as_ref(), self.n_samples(), forces, joints, per_joint, side, angles)
     }
 }
 
@@ -637,32 +624,10 @@ impl PyInverseDynamics {
         frame_angle: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let component = Component::parse(component).map_err(to_py)?;
-        if !component.in_link_frame() {
-            if let Some(on) = on {
-                return Err(invalid_option(
-                    "on",
-                    "None unless component is \"compression\" or \"shear\"",
-                    format!("{on:?}"),
-                ));
-            }
-            if let Some(f) = frame_angle.filter(|f| !f.is_none()) {
-                return Err(invalid_option(
-                    "frame_angle",
-                    "None unless component is \"compression\" or \"shear\"",
-                    f.repr().map(|r| r.to_string()).unwrap_or_else(|_| type_name(f)),
-                ));
-            }
-        }
+        let (side, angle) = table_frame(py, component, on, frame_angle)?;
         let (joints, _) = self.rows("contributions_table")?;
         let k = joint_number(&self.chain, joint, "joint")?;
         let row = contribution_row(joints, k).map_err(to_py)?;
-        let (side, angle) = if component.in_link_frame() {
-            let side = parse_side(on.unwrap_or("distal"))?;
-            let angles = parse_frame_angle(py, frame_angle, 1, "the joint's frame angle")?;
-            (side, angles.map(|a| a[0]))
-        } else {
-            (Side::Distal, None)
-        };
         // The arrays the core reads the component from, as read-only views of their computed size.
         let big_n = self.n_samples();
         let dims = jointload::contributions::dims(&self.chain, joints.len());
@@ -671,25 +636,23 @@ impl PyInverseDynamics {
         let (parts, total) = (component.contributions(), component.total());
         let parts = read(parts, self.get(parts).ok_or_else(internal_error)?)?;
         let total = self.get(total).map(|a| read(total, a)).transpose()?;
+        let sources = sources(&self.chain);
         let arrays = Arrays {
             theta: theta.as_slice()?,
             joints,
+            sources: &sources,
             contributions: parts.as_slice()?,
             total: total.as_ref().map(|t| t.as_slice()).transpose()?,
+            totals: Totals::AllJoints,
         };
         let chain = &self.chain;
-        let tabulate = || {
-            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                contributions_table(chain, component, &arrays, row, side, angle)
-            }))
-        };
-        // Resolving in a link frame runs detached; reading the world-frame parts, attached.
-        let table = if component.in_link_frame() { py.detach(tabulate) } else { tabulate() };
-        let Table { columns, values } = table.map_err(|_| internal_error())?.map_err(to_py)?;
-        let width = columns.len();
-        let values = to_array(py, values, &[big_n, width])?;
-        let tabulate = py.import("jointload._table")?.getattr("tabulate")?;
-        tabulate.call1((values, PyTuple::new(py, &columns)?))
+        tabulate(py, component, big_n, || contributions_table(chain, component, &arrays, row, side, angle))
+    }
+
+    /// The names of the bodies, the base first, then the links (joint k joins bodies k-1 and k).
+    #[getter]
+    fn body_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, self.chain.body_names())
     }
 
     /// The outputs, by their names in `jointload.OUTPUTS` and the contributions' names: the

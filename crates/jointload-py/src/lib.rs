@@ -3,7 +3,9 @@
 //! It holds no physics. Each file binds one core module: [`model`] (the chain and its parts),
 //! [`inputs`] (the per-sample inputs), [`options`] (thread counts, joints, formulations),
 //! [`inverse_dynamics`] (batched inverse dynamics, its contributions and its result),
-//! [`dynamics`] (mass matrix, moment arms, forward dynamics), [`error`] (exceptions and the
+//! [`dynamics`] (mass matrix, moment arms, forward dynamics), [`induced`] (the induced
+//! analysis and its result), [`results`] (what the per-source results share: link frames,
+//! tables), [`error`] (exceptions and the
 //! one exhaustive mapping from [`jointload::Error`]); [`arrays`] holds the conversions and all
 //! the unsafe buffer code. Arguments are extracted and validated while
 //! attached to the interpreter; the batch runs detached (`Python::detach`) on zero-copy views.
@@ -15,10 +17,12 @@ use pyo3::prelude::*;
 mod arrays;
 mod dynamics;
 mod error;
+mod induced;
 mod inputs;
 mod inverse_dynamics;
 mod model;
 mod options;
+mod results;
 
 /// Native core of jointload: closed-form joint torques and joint reaction forces of planar
 /// n-link musculoskeletal chains (Biscarini 2021). Use the `jointload` package.
@@ -48,5 +52,6 @@ fn _jointload(m: &Bound<'_, PyModule>) -> PyResult<()> {
     model::register(m)?;
     m.add_class::<inverse_dynamics::PyInverseDynamics>()?;
     m.add_class::<dynamics::PyForwardDynamics>()?;
+    m.add_class::<induced::PyInduced>()?;
     Ok(())
 }

@@ -895,6 +895,76 @@ impl PyChain {
         };
         crate::dynamics::forward_dynamics(py, &self.inner, &args)
     }
+
+    /// Induced accelerations and induced joint loads: how each source loads each joint through
+    /// the accelerations it produces, spanning the joint or not. Returns an Induced result.
+    ///
+    /// Each source alone (sources: each link's weight "gravity:<link>", each contact with a
+    /// prescribed load "contact:<contact>", each muscle "muscle:<muscle>", each applied joint
+    /// torque "torque:<link>" (the joint proximal to that link), each link's angular velocity
+    /// "angular_velocity:<link>" (its theta_dot_i^2 terms), "base_acceleration") produces the
+    /// accelerations M^-1 Q_s through the mass matrix, and so a joint force: its own direct
+    /// term plus the inertial forces of those accelerations. A muscle therefore loads the
+    /// joints it does not span whenever it accelerates the links, which the
+    /// inverse-dynamics contributions (exactly 0 there) cannot show.
+    ///
+    /// theta, theta_dot, joint_torque and the loads as in forward_dynamics. constraints: None
+    /// or contact names whose points are held fixed in the inertial frame during these samples
+    /// (a foot flat on the floor, a hand on a handle; with a base acceleration the point moves
+    /// with minus it relative to J_1). Their forces are unknown and solved with the
+    /// accelerations (constraint_force), and each is split among the sources
+    /// (constraint_force_contributions). A constraint assumes the point does not move at all —
+    /// no slip, no lift-off, any force transmitted (no friction cone, no unilateral check) —
+    /// and cannot represent a foot rolling or a centre of pressure travelling within a sample;
+    /// a point given per sample (contact_points) is held where it is in that sample. Give no
+    /// load for a constrained contact (its contact_forces and contact_moments entries must be
+    /// 0: InputError otherwise). joints: the joints whose forces are computed (numbers or link
+    /// names; all by default). threads as in inverse_dynamics.
+    ///
+    /// Raises ModelError for a singular mass matrix (see mass_matrix) and for a constraint set
+    /// that leaves the chain no freedom (each point fixes two coordinates: at most (n - 1) / 2
+    /// constraints) or is redundant (a contact on the base or on link 1, two on one body, the
+    /// j-th constrained body from the base proximal to link 2j, or a sample whose posture
+    /// aligns the joints and a point); InputError for an unknown contact name. A sample with a
+    /// NaN or infinite input is NaN.
+    #[pyo3(signature = (
+        theta, theta_dot, joint_torque = None, *, muscle_forces = None, contact_forces = None,
+        contact_points = None, contact_point_frame = "link", contact_moments = None, base_acceleration = None,
+        constraints = None, joints = None, threads = None
+    ))]
+    #[allow(clippy::too_many_arguments)] // The keyword arguments of the analysis, one Rust argument each.
+    fn induced<'py>(
+        &self,
+        py: Python<'py>,
+        theta: &Bound<'py, PyAny>,
+        theta_dot: &Bound<'py, PyAny>,
+        joint_torque: Option<&Bound<'py, PyAny>>,
+        muscle_forces: Option<&Bound<'py, PyAny>>,
+        contact_forces: Option<&Bound<'py, PyAny>>,
+        contact_points: Option<&Bound<'py, PyAny>>,
+        contact_point_frame: &str,
+        contact_moments: Option<&Bound<'py, PyAny>>,
+        base_acceleration: Option<&Bound<'py, PyAny>>,
+        constraints: Option<&Bound<'py, PyAny>>,
+        joints: Option<&Bound<'py, PyAny>>,
+        threads: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<crate::induced::PyInduced> {
+        let args = crate::induced::Arguments {
+            theta,
+            theta_dot,
+            joint_torque,
+            muscle_forces,
+            contact_forces,
+            contact_points,
+            contact_point_frame,
+            contact_moments,
+            base_acceleration,
+            constraints,
+            joints,
+            threads,
+        };
+        crate::induced::induced(py, &self.inner, &args)
+    }
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

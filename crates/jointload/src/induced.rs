@@ -79,6 +79,7 @@
 
 use crate::contributions::{select_joints, Source};
 use crate::error::{earliest, Error, Result};
+use crate::frames::Side;
 use crate::inputs::{Inputs, Parallelism, Uses};
 use crate::kernel::{run_block, BlockKernel, LaneScratch};
 use crate::lanes::{Isa, Lane, F, V};
@@ -89,6 +90,7 @@ use crate::stages::kinematics::joint_positions;
 use crate::stages::mass_matrix::{self as mm, cholesky, cholesky_solve, factor_chain, solve_factored};
 use crate::stages::sources::{single, uniform, SourceLoads};
 use crate::stages::{body_loads, Workspace};
+use crate::table::{Arrays, Component, Table, Totals};
 
 /// Samples per work item on several threads (a multiple of the SIMD block).
 const CHUNK: usize = 256;
@@ -399,6 +401,31 @@ pub fn induced_into(
         || Scratch::<F>::new(chain, &dims),
         |sc, a, b, o| run_block(&kernel, isa, sc, a, b, o),
     )
+}
+
+/// The table of `component` at the joint of contribution row `row` of an induced analysis
+/// ([`crate::table::contributions_table`] over its sources, totals over the selected
+/// joints): only the joint-force components, "force_x", "force_y", "compression" and
+/// "shear" (the induced analysis splits joint forces, not torques).
+pub fn contributions_table(
+    chain: &Chain,
+    component: Component,
+    arrays: &Arrays<'_>,
+    row: usize,
+    side: Side,
+    frame_angle: Option<f64>,
+) -> Result<Table> {
+    if matches!(component, Component::Torque | Component::MuscleTorque) {
+        return Err(Error::InvalidOption {
+            argument: "component".into(),
+            expected:
+                "\"force_x\", \"force_y\", \"compression\" or \"shear\" (an induced analysis splits the joint forces)"
+                    .into(),
+            found: format!("{:?}", component.name()),
+        });
+    }
+    let arrays = Arrays { totals: Totals::SelectedJoints, ..*arrays };
+    crate::table::contributions_table(chain, component, &arrays, row, side, frame_angle)
 }
 
 /// Per-worker scratch of a block of samples.

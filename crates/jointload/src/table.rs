@@ -6,7 +6,8 @@
 //!
 //! * **rows** are the samples, the batch flattened in C order (row-major, as every array of
 //!   the crate);
-//! * **columns** are the source labels of [`crate::source_labels`] (for
+//! * **columns** are the labels of the evaluation's sources ([`crate::source_labels`] for
+//!   inverse dynamics, [`crate::induced::source_labels`] for the induced analysis; for
 //!   [`Component::MuscleTorque`]: the muscle labels only, `muscle:<name>`), then `"total"`:
 //!   the output itself at joint k when it was computed, else the sum of the parts;
 //! * **values** are N for the force components, N·m for the torques.
@@ -16,11 +17,11 @@
 //! the joint with [`resolve_joint_forces`]; the map is linear, so the resolved parts still add
 //! up to the resolved total.
 
-use crate::contributions::{dims, source_labels, sources, Source};
+use crate::contributions::Source;
 use crate::error::{Error, Extent, Result};
 use crate::frames::{resolve_joint_forces, Side};
 use crate::model::Chain;
-use crate::outputs::Output;
+use crate::outputs::{Dims, Output};
 
 /// The per-sample part of a joint output that a table shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -110,6 +111,17 @@ impl Component {
     }
 }
 
+/// Which joints a total holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Totals {
+    /// Every joint (`N × n`, or `N × n × 2`): the totals of inverse dynamics.
+    #[default]
+    AllJoints,
+    /// The selected joints, in the order of the contribution rows (`N × J`, or `N × J × 2`):
+    /// the totals of the induced analysis.
+    SelectedJoints,
+}
+
 /// The arrays of one evaluation a table is read from.
 #[derive(Debug, Clone, Copy)]
 pub struct Arrays<'a> {
@@ -118,12 +130,17 @@ pub struct Arrays<'a> {
     pub theta: &'a [f64],
     /// The J joints (1-based) of the contribution rows.
     pub joints: &'a [usize],
+    /// The S sources of the contributions' source axis, in order.
+    pub sources: &'a [Source],
     /// The component's [`Component::contributions`] output: `N × J × S` (joint torque),
     /// `N × J × S × 2` (joint force) or `N × J × M` (muscle torque).
     pub contributions: &'a [f64],
-    /// The component's [`Component::total`] output (`N × n`, or `N × n × 2` for the joint
-    /// force), if it was computed; without it the total is the sum of the parts.
+    /// The component's total (`N × n`, or `N × n × 2` for the joint force; over the selected
+    /// joints with [`Totals::SelectedJoints`]), if it was computed; without it the total is
+    /// the sum of the parts.
     pub total: Option<&'a [f64]>,
+    /// Which joints `total` holds.
+    pub totals: Totals,
 }
 
 /// A contribution table: `values` holds N rows of `columns.len()` values, row-major.
@@ -171,7 +188,14 @@ pub fn contribution_row(joints: &[usize], joint: usize) -> Result<usize> {
 /// let (th, thd, thdd) = ([0.3, 0.8], [1.0, -2.0], [5.0, 3.0]);
 /// let inputs = Inputs::new(&th, &thd, &thdd);
 /// let c = contributions(&chain, &inputs, &Options::default(), None).unwrap();
-/// let arrays = Arrays { theta: &th, joints: &c.joints, contributions: &c.joint_torque, total: None };
+/// let arrays = Arrays {
+///     theta: &th,
+///     joints: &c.joints,
+///     sources: &c.sources,
+///     contributions: &c.joint_torque,
+///     total: None,
+///     totals: Default::default(),
+/// };
 /// let table = contributions_table(&chain, Component::Torque, &arrays, 1, Side::Distal, None).unwrap();
 /// assert_eq!(table.columns.len(), c.sources.len() + 1);
 /// assert_eq!(table.columns.last().unwrap(), "total");
@@ -186,7 +210,7 @@ pub fn contributions_table(
     frame_angle: Option<f64>,
 ) -> Result<Table> {
     let n = chain.n_links();
-    let Arrays { theta, joints, contributions, total } = *arrays;
+    let Arrays { theta, joints, sources, contributions, total, totals } = *arrays;
     let big_n = crate::inputs::samples_in(chain, theta)?;
     let nj = joints.len();
     let Some(&k) = joints.get(row) else {
@@ -203,21 +227,45 @@ pub fn contributions_table(
             found: k.to_string(),
         });
     }
-    let d = dims(chain, nj);
-    for (output, given) in [(component.contributions(), Some(contributions)), (component.total(), total)] {
-        let Some(given) = given else { continue };
-        let len = big_n * output.per_sample(&d);
-        if given.len() != len {
-            return Err(Error::shape(output.name(), Extent::Values(len), Extent::Values(given.len()), output.layout()));
+    let d = Dims { selected_joints: nj, sources: sources.len(), ..Dims::of(chain) };
+    let parts = component.contributions();
+    let len = big_n * parts.per_sample(&d);
+    if contributions.len() != len {
+        return Err(Error::shape(
+            parts.name(),
+            Extent::Values(len),
+            Extent::Values(contributions.len()),
+            parts.layout(),
+        ));
+    }
+    // The total's rows: every joint (k at k − 1) or the selected ones (joint k at `row`).
+    let (total_rows, total_row) = match totals {
+        Totals::AllJoints => (n, k - 1),
+        Totals::SelectedJoints => (nj, row),
+    };
+    let values = if component.contributions() == Output::JointForceContributions { 2 } else { 1 };
+    if let Some(t) = total {
+        let len = big_n * total_rows * values;
+        if t.len() != len {
+            let rows = if totals == Totals::AllJoints { "links" } else { "joints" };
+            let layout = if values == 2 { format!("samples x {rows} x 2") } else { format!("samples x {rows}") };
+            return Err(Error::shape(component.total().name(), Extent::Values(len), Extent::Values(t.len()), layout));
         }
     }
 
-    let labels = source_labels(chain);
+    let labels: Vec<String> = sources.iter().filter_map(|s| s.label(chain)).collect();
+    if labels.len() != sources.len() {
+        return Err(Error::InvalidOption {
+            argument: "sources".to_owned(),
+            expected: "sources of this chain".to_owned(),
+            found: format!("{} that name no part of it", sources.len() - labels.len()),
+        });
+    }
     let ns = labels.len();
     // Columns: the parts (indices into the contributions' last source axis), then the total.
     let (per, mut columns): (usize, Vec<String>) = match component {
         Component::MuscleTorque => {
-            let muscles = sources(chain)
+            let muscles = sources
                 .iter()
                 .zip(&labels)
                 .filter(|(s, _)| matches!(s, Source::Muscle(_)))
@@ -246,12 +294,12 @@ pub fn contributions_table(
     let jj = row;
     match component {
         Component::Torque | Component::MuscleTorque => {
-            let total = total.map(|t| move |s: usize| t[s * n + k - 1]);
+            let total = total.map(|t| move |s: usize| t[s * total_rows + total_row]);
             fill(&|s, v| c[(s * nj + jj) * per + v], total.as_ref().map(|f| f as &dyn Fn(usize) -> f64));
         }
         Component::ForceX | Component::ForceY => {
             let xy = usize::from(component == Component::ForceY);
-            let total = total.map(|t| move |s: usize| t[2 * (s * n + k - 1) + xy]);
+            let total = total.map(|t| move |s: usize| t[2 * (s * total_rows + total_row) + xy]);
             fill(&|s, v| c[2 * ((s * nj + jj) * per + v) + xy], total.as_ref().map(|f| f as &dyn Fn(usize) -> f64));
         }
         Component::Compression | Component::Shear => {
@@ -267,8 +315,9 @@ pub fn contributions_table(
             resolve_joint_forces(chain, theta, &[k], ns, &rows, side, angles, &mut parts)?;
             let total = match total {
                 Some(f) => {
-                    let own: Vec<f64> =
-                        (0..big_n).flat_map(|s| [f[2 * (s * n + k - 1)], f[2 * (s * n + k - 1) + 1]]).collect();
+                    let own: Vec<f64> = (0..big_n)
+                        .flat_map(|s| [f[2 * (s * total_rows + total_row)], f[2 * (s * total_rows + total_row) + 1]])
+                        .collect();
                     let mut resolved = vec![0.0; own.len()];
                     resolve_joint_forces(chain, theta, &[k], 1, &own, side, angles, &mut resolved)?;
                     Some(resolved)
