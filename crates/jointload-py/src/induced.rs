@@ -102,12 +102,10 @@ pub fn induced<'py>(py: Python<'py>, chain: &Arc<Chain>, a: &Arguments<'_, 'py>)
     };
     let arrays =
         INDUCED.iter().map(|&o| zeros(py, &o.shape(&batch, &dims), o.name(), &hint)).collect::<PyResult<Vec<_>>>()?;
-    let theta_copy = zeros(
-        py,
-        &converted.theta().ok_or_else(internal_error)?.shape().to_vec(),
-        "theta (the result's copy)",
-        &|| "; split the batch".to_owned(),
-    )?;
+    let theta_copy =
+        zeros(py, converted.theta().ok_or_else(internal_error)?.shape(), "theta (the result's copy)", &|| {
+            "; split the batch".to_owned()
+        })?;
     let mut raw: Vec<Raw> = arrays.iter().map(Raw::of).collect();
     let mut raw_theta = Raw::of(&theta_copy);
     let result = py.detach(|| {
