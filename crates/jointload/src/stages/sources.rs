@@ -86,7 +86,7 @@ pub fn uniform<L: Lane, const DISTAL: bool>(
 
 /// Every source's load in a block of samples.
 pub struct SourceLoads<L> {
-    /// mc[p] = Σ_{j ≥ p} m_j C_j (world).
+    /// Per body p: Σ_{j ≥ p} m_j C_j (world).
     pub mc: Vec<V<L>>,
     /// Per muscle: its force on its distal body (zero without tension) and its distal
     /// attachment point.
