@@ -4,6 +4,10 @@
 //! (`dense_lanes`; both four samples at once, one per SIMD lane), and faer's dense Cholesky
 //! called once per sample (`faer`).
 //!
+//! The group `induced` times the induced analysis of a three-link leg with nine muscles (one
+//! contact held fixed, and none) beside forward dynamics and inverse dynamics with and
+//! without the contributions, on the same 10⁵ samples, one thread.
+//!
 //! `cargo bench --bench dynamics`; throughput is in samples. Inputs are built outside the
 //! timed loops; the faer path reuses one matrix, one right-hand side and one scratch buffer
 //! (no allocation per sample).
@@ -15,10 +19,15 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::{factor, solve};
 use faer::{Conj, Mat, Par};
 use jointload::dynamics::{forward_dynamics_into, mass_matrix, mass_matrix_into, Coordinates};
+use jointload::induced::induced_into;
 use jointload::lanes::{Lane, F, LANES};
+use jointload::outputs::{CONTRIBUTIONS, INDUCED};
 use jointload::stages::mass_matrix::{factor_and_solve, solve_chain, suffix_masses};
 use jointload::stages::{body_loads, kinematics, Workspace};
-use jointload::{Inputs, Parallelism};
+use jointload::{
+    contributions_into, inverse_dynamics_into, Buffers, Chain, ChainSpec, Contact, Inputs, Link, Muscle, Options,
+    Parallelism,
+};
 use jointload_suite::seeded_case;
 
 const SAMPLES: usize = 4096;
@@ -158,5 +167,92 @@ fn cholesky(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, algorithms, cholesky);
+/// A thigh–shank–foot leg with nine muscles and a ground contact on the foot.
+fn leg_with_nine_muscles() -> Chain {
+    let muscles = [
+        ("iliopsoas", 0, [0.05, 0.02], 1, [0.08, 0.02]),
+        ("gluteus_maximus", 0, [-0.08, -0.02], 1, [0.1, -0.03]),
+        ("rectus_femoris", 0, [0.04, 0.03], 2, [0.06, 0.035]),
+        ("hamstrings", 0, [-0.07, -0.05], 2, [0.025, -0.03]),
+        ("vastus_lateralis", 1, [0.2, 0.03], 2, [0.06, 0.035]),
+        ("biceps_femoris_short", 1, [0.25, -0.02], 2, [0.03, -0.03]),
+        ("gastrocnemius", 1, [0.41, -0.025], 3, [-0.05, -0.03]),
+        ("soleus", 2, [0.12, -0.02], 3, [-0.05, -0.03]),
+        ("tibialis_anterior", 2, [0.15, 0.02], 3, [0.06, 0.02]),
+    ];
+    Chain::new(ChainSpec {
+        links: vec![
+            Link::new("thigh", 0.43, 7.5, [0.19, 0.0], 0.14),
+            Link::new("shank", 0.43, 3.5, [0.19, 0.0], 0.05),
+            Link::new("foot", 0.16, 1.1, [0.08, 0.0], 0.006),
+        ],
+        muscles: muscles.iter().map(|&(name, a, pa, b, pb)| Muscle::new(name, (a, pa), (b, pb))).collect(),
+        contacts: vec![Contact::new("ground", 3, [0.16, -0.02])],
+        ..Default::default()
+    })
+    .expect("valid leg")
+}
+
+/// The induced analysis against forward dynamics and inverse dynamics (with and without the
+/// contributions) on the same leg and samples, one thread, N = 10⁵.
+fn induced_analysis(c: &mut Criterion) {
+    const N: usize = 100_000;
+    let chain = leg_with_nine_muscles();
+    let (n, m, nc) = (chain.n_links(), chain.n_muscles(), chain.n_contacts());
+    let mut x = 0.1f64;
+    let mut next = || {
+        // A fixed sequence of postures around a landing-like one, and tensions.
+        x = (x * 3.7 + 0.13).fract();
+        x
+    };
+    let theta: Vec<f64> =
+        (0..N).flat_map(|_| [-0.96 + 0.2 * next(), -1.92 + 0.2 * next(), -0.44 + 0.2 * next()]).collect();
+    let theta_dot: Vec<f64> = (0..N * n).map(|_| 0.5 * (next() - 0.5)).collect();
+    let theta_ddot: Vec<f64> = (0..N * n).map(|_| 20.0 * (next() - 0.5)).collect();
+    let tension: Vec<f64> = (0..N * m).map(|_| 1000.0 * next()).collect();
+    let ground: Vec<f64> = (0..N * nc * 2).map(|i| if i % 2 == 0 { 50.0 * next() } else { 900.0 * next() }).collect();
+    let mut g = c.benchmark_group("induced");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(N as u64));
+    let state = Inputs::state(&theta, &theta_dot).muscle_forces(&tension);
+    for constraints in [&[0usize][..], &[][..]] {
+        let name = if constraints.is_empty() { "all_sources_free" } else { "all_sources_one_constraint" };
+        let d = jointload::induced::dims(&chain, n, constraints);
+        let mut bufs: Vec<Vec<f64>> = INDUCED.iter().map(|o| vec![0.0; N * o.per_sample(&d)]).collect();
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut out = Buffers::new();
+                for (&o, buf) in INDUCED.iter().zip(bufs.iter_mut()) {
+                    out.set(o, Some(buf.as_mut_slice()));
+                }
+                induced_into(&chain, &state, constraints, None, Parallelism::Sequential, out).unwrap()
+            })
+        });
+    }
+    let mut a = vec![0.0; N * n];
+    g.bench_function("forward_dynamics", |b| {
+        b.iter(|| forward_dynamics_into(&chain, &state, Parallelism::Sequential, &mut a).unwrap())
+    });
+    let full = Inputs::new(&theta, &theta_dot, &theta_ddot).muscle_forces(&tension).contact_forces(&ground);
+    let options = Options { parallelism: Parallelism::Sequential, ..Default::default() };
+    let mut totals = jointload::Outputs::zeros(N, n);
+    g.bench_function("inverse_dynamics", |b| {
+        b.iter(|| inverse_dynamics_into(&chain, &full, &options, totals.as_mut()).unwrap())
+    });
+    let d = jointload::contributions::dims(&chain, n);
+    let mut parts: Vec<Vec<f64>> = CONTRIBUTIONS.iter().map(|o| vec![0.0; N * o.per_sample(&d)]).collect();
+    g.bench_function("inverse_dynamics_with_contributions", |b| {
+        b.iter(|| {
+            inverse_dynamics_into(&chain, &full, &options, totals.as_mut()).unwrap();
+            let mut out = Buffers::new();
+            for (&o, buf) in CONTRIBUTIONS.iter().zip(parts.iter_mut()) {
+                out.set(o, Some(buf.as_mut_slice()));
+            }
+            contributions_into(&chain, &full, &options, None, out).unwrap()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, algorithms, cholesky, induced_analysis);
 criterion_main!(benches);

@@ -248,3 +248,22 @@ def test_the_landing_command_prints_the_table(capsys) -> None:
     out = capsys.readouterr().out
     assert out.strip() == report().strip()
     assert "soleus" in out and "spans knee" in out
+
+
+def test_the_readme_table_is_the_landing_example() -> None:
+    import pathlib
+    import re
+
+    from jointload.landing import TENSIONS, analyse
+
+    readme = (pathlib.Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    r = analyse()
+    for muscle, values in r.muscles.items():
+        (row,) = re.findall(rf"^\| {muscle} \|(.*)\|$", readme, re.M)
+        cells = [c.strip().replace("−", "-") for c in row.split("|")]
+        assert float(cells[0]) == TENSIONS[muscle]
+        assert cells[1] == ("yes" if 2 in r.chain.spanned_joints(muscle) else "no")
+        assert [float(c) for c in cells[2:]] == [round(v, 1) for v in values], muscle
+    (row,) = re.findall(r"^\| total \|(.*)\|$", readme, re.M)
+    cells = [float(c.strip()) for c in row.split("|") if c.strip()]
+    assert cells == [round(r.total[0], 1), round(r.total[1], 1)] * 2

@@ -626,25 +626,16 @@ impl BlockKernel for Kernel<'_> {
                 let Scratch { ws, loads, x, lam, direct, at, .. } = &mut *sc;
                 let j = &ws.j;
                 lam.fill(L::zero());
-                // x_k and the direct joint force at the selected joints of a load-type source:
-                // minus its required torque, and its joint force, at θ̈ = 0.
-                let mut by = |f: &dyn Fn(usize) -> (L, V<L>)| {
-                    for k in 1..=n {
-                        x[k] = -f(k).0;
-                    }
-                    for (jj, &k) in joints.iter().enumerate() {
-                        direct[jj] = f(k).1;
-                    }
-                };
+                // x_k and the direct joint force at the selected joints ([`load_source`]).
                 match source {
                     Source::Gravity(i) => {
                         let (d, m) = loads.weight[i];
-                        by(&|k| single::<L, true>(n, j, k, i, d, m));
+                        load_source(|k| single::<L, true>(n, j, k, i, d, m), x, direct, joints, n);
                     }
                     Source::Contact(c) => {
                         let (d, m) = loads.cf[c];
                         let b = ch.contact_bodies()[c];
-                        by(&|k| single::<L, true>(n, j, k, b, d, m));
+                        load_source(|k| single::<L, true>(n, j, k, b, d, m), x, direct, joints, n);
                     }
                     Source::Muscle(mi) => {
                         let (f, pd) = loads.mf[mi];
@@ -665,11 +656,12 @@ impl BlockKernel for Kernel<'_> {
                     Source::AngularVelocity(i) => {
                         let (d, a) = loads.vel[i];
                         let mc = &loads.mc;
-                        by(&|k| {
+                        let both = |k| {
                             let (t1, f1) = single::<L, true>(n, j, k, i, d, L::zero());
                             let (t2, f2) = uniform::<L, true>(n, mu, j, mc, k, i + 1, a);
                             (t1 + t2, f1.add(f2))
-                        });
+                        };
+                        load_source(both, x, direct, joints, n);
                         // −β's θ̇_i² terms: the point's centripetal acceleration, reversed.
                         let w2 = ws.thd[i - 1] * ws.thd[i - 1];
                         for ci in 0..kc {
@@ -688,7 +680,7 @@ impl BlockKernel for Kernel<'_> {
                     Source::BaseAcceleration => {
                         let a = loads.a_base;
                         let mc = &loads.mc;
-                        by(&|k| uniform::<L, true>(n, mu, j, mc, k, 1, a));
+                        load_source(|k| uniform::<L, true>(n, mu, j, mc, k, 1, a), x, direct, joints, n);
                         for ci in 0..kc {
                             lam[2 * ci] = -a.x;
                             lam[2 * ci + 1] = -a.y;
@@ -738,6 +730,18 @@ impl BlockKernel for Kernel<'_> {
             L::store_rows2(b, o0, valid, kc * ns, |x| sc.lam_parts[x]);
         }
         err
+    }
+}
+
+/// A load-type source's joint torque x_k = −τ_k (minus its required torque at θ̈ = 0, k =
+/// 1..=n) and its direct joint force at the selected joints, from `f(k)` = (τ_k, Φ_{k−1,k}).
+#[inline(always)]
+fn load_source<L: Lane>(f: impl Fn(usize) -> (L, V<L>), x: &mut [L], direct: &mut [V<L>], joints: &[usize], n: usize) {
+    for k in 1..=n {
+        x[k] = -f(k).0;
+    }
+    for (jj, &k) in joints.iter().enumerate() {
+        direct[jj] = f(k).1;
     }
 }
 
