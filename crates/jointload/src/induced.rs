@@ -737,11 +737,11 @@ impl BlockKernel for Kernel<'_> {
 /// 1..=n) and its direct joint force at the selected joints, from `f(k)` = (τ_k, Φ_{k−1,k}).
 #[inline(always)]
 fn load_source<L: Lane>(f: impl Fn(usize) -> (L, V<L>), x: &mut [L], direct: &mut [V<L>], joints: &[usize], n: usize) {
-    for k in 1..=n {
-        x[k] = -f(k).0;
+    for (k, x) in x[1..=n].iter_mut().enumerate() {
+        *x = -f(k + 1).0;
     }
-    for (jj, &k) in joints.iter().enumerate() {
-        direct[jj] = f(k).1;
+    for (d, &k) in direct.iter_mut().zip(joints) {
+        *d = f(k).1;
     }
 }
 
