@@ -49,6 +49,11 @@ through the mass matrix, so that a muscle loads the joints it does not span (``I
 ``theta_ddot_contributions``, ``joint_force_contributions``, ``constraint_force_contributions``,
 ``contributions_table``; ``plot_contributions`` draws it too).
 
+Muscle forces by static optimisation: ``chain.static_optimization(theta, theta_dot, theta_ddot,
+...)`` estimates the tensions that meet the joint torques at the least activation cost (the
+muscles' ``max_force``), and ``inverse_dynamics(..., muscle_forces=so.muscle_forces)`` gives the
+joint reaction forces from them.
+
 ``outputs=("joint_torque", "joint_force")`` computes only those outputs (faster for large
 batches); the others are None.
 """
@@ -58,6 +63,7 @@ from jointload._jointload import (
     MAX_THREADS,
     OUTPUT_SPECS,
     OUTPUTS,
+    STATUS,
     Base,
     Chain,
     Contact,
@@ -70,6 +76,7 @@ from jointload._jointload import (
     ModelError,
     Muscle,
     ShapeError,
+    StaticOptimization,
     __version__,
     polar,
 )
@@ -80,6 +87,7 @@ __all__ = [
     "MAX_THREADS",
     "OUTPUT_SPECS",
     "OUTPUTS",
+    "STATUS",
     "Base",
     "Chain",
     "Contact",
@@ -92,6 +100,7 @@ __all__ = [
     "ModelError",
     "Muscle",
     "ShapeError",
+    "StaticOptimization",
     "__version__",
     "plot_contributions",
     "polar",

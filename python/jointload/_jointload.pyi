@@ -21,7 +21,9 @@ __all__ = [
     "OUTPUTS",
     "OUTPUT_SPECS",
     "CONTRIBUTION_OUTPUTS",
+    "STATUS",
     "ShapeError",
+    "StaticOptimization",
     "__version__",
     "polar",
 ]
@@ -34,6 +36,8 @@ OUTPUTS: tuple[str, ...]
 CONTRIBUTION_OUTPUTS: tuple[str, ...]
 # The core's output registry: name -> (per-sample axes, unit, description).
 OUTPUT_SPECS: dict[str, tuple[tuple[str, ...], str, str]]
+# The status names of `StaticOptimization.status`, in the order of their codes.
+STATUS: tuple[str, ...]
 
 class JointloadError(ValueError):
     """Base class of every jointload error; a subclass of ValueError."""
@@ -102,9 +106,13 @@ class Base:
 
 @final
 class Muscle:
-    def __new__(cls, name: str, origin: tuple[_Body, _Point], insertion: tuple[_Body, _Point]) -> Muscle: ...
+    def __new__(
+        cls, name: str, origin: tuple[_Body, _Point], insertion: tuple[_Body, _Point], max_force: _Float | None = None
+    ) -> Muscle: ...
     @property
     def name(self) -> str: ...
+    @property
+    def max_force(self) -> float | None: ...
     @property
     def origin(self) -> tuple[_Body, tuple[float, float]]: ...
     @property
@@ -223,6 +231,25 @@ class Chain:
         joints: int | str | Iterable[int | str] | None = None,
         threads: int | None = None,
     ) -> Induced: ...
+    def static_optimization(
+        self,
+        theta: ArrayLike,
+        theta_dot: ArrayLike,
+        theta_ddot: ArrayLike,
+        *,
+        contact_forces: ArrayLike | None = None,
+        contact_points: ArrayLike | None = None,
+        contact_point_frame: Literal["link", "world"] = "link",
+        contact_moments: ArrayLike | None = None,
+        base_acceleration: ArrayLike | None = None,
+        max_forces: ArrayLike | None = None,
+        exponent: float = 2.0,
+        weights: ArrayLike | None = None,
+        reserves: ArrayLike | None = None,
+        moment_arms: ArrayLike | None = None,
+        joints: int | str | Iterable[int | str] | None = None,
+        threads: int | None = None,
+    ) -> StaticOptimization: ...
     def __reduce__(self) -> tuple[Any, tuple[str]]: ...
     def __eq__(self, value: object, /) -> bool: ...
 
@@ -332,3 +359,24 @@ class Induced:
         on: Literal["distal", "proximal"] | None = None,
         frame_angle: SupportsFloat | None = None,
     ) -> Any: ...
+
+@final
+class StaticOptimization:
+    @property
+    def muscle_forces(self) -> _Array: ...
+    @property
+    def activation(self) -> _Array: ...
+    @property
+    def reserve_torque(self) -> _Array: ...
+    @property
+    def joint_torque(self) -> _Array: ...
+    @property
+    def objective(self) -> _Array: ...
+    @property
+    def iterations(self) -> NDArray[np.int64]: ...
+    @property
+    def status(self) -> NDArray[np.str_]: ...
+    @property
+    def joints(self) -> tuple[int, ...]: ...
+    @property
+    def batch_shape(self) -> tuple[int, ...]: ...

@@ -63,6 +63,8 @@ pub fn to_py(err: Error) -> PyErr {
         Error::NoLinks
         | Error::NonFinite { .. }
         | Error::NonPositiveMass { .. }
+        | Error::NonPositive { .. }
+        | Error::UnactuatedJoint { .. }
         | Error::Negative { .. }
         | Error::UnknownBody { .. }
         | Error::BodyIndexOutOfRange { .. }

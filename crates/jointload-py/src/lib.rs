@@ -21,6 +21,7 @@ mod induced;
 mod inputs;
 mod inverse_dynamics;
 mod model;
+mod optimisation;
 mod options;
 mod results;
 
@@ -53,5 +54,7 @@ fn _jointload(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<inverse_dynamics::PyInverseDynamics>()?;
     m.add_class::<dynamics::PyForwardDynamics>()?;
     m.add_class::<induced::PyInduced>()?;
+    m.add_class::<optimisation::PyStaticOptimization>()?;
+    m.add("STATUS", pyo3::types::PyTuple::new(py, jointload::optimisation::STATUS)?)?;
     Ok(())
 }

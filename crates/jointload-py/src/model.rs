@@ -276,12 +276,14 @@ impl PyBase {
 
 /// A muscle: a straight line of action between two attachments on different bodies.
 ///
-/// Muscle(name, origin, insertion)
+/// Muscle(name, origin, insertion, max_force=None)
 ///
 /// origin and insertion are pairs (body, (x, y)): the body by name, or by index with 0 the base
 /// and i link i; the point in that body's frame (world frame for the base), m. The order of the
 /// two ends does not matter. With tension T >= 0 the force on each attached body has magnitude
 /// T and points toward the other attachment; the muscle spans every joint between its bodies.
+/// max_force: the maximum isometric force F_max (N, > 0), the scale of the activation in
+/// static_optimization; None when unknown.
 #[pyclass(frozen, eq, module = "jointload._jointload", name = "Muscle")]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PyMuscle {
@@ -290,17 +292,45 @@ pub struct PyMuscle {
     name: String,
     origin: (Body, [f64; 2]),
     insertion: (Body, [f64; 2]),
+    /// The maximum isometric force F_max, N, or None.
+    #[pyo3(get)]
+    max_force: Option<f64>,
 }
 
 #[pymethods]
 impl PyMuscle {
     #[new]
-    #[pyo3(signature = (name, origin, insertion))]
-    fn new(name: String, origin: &Bound<'_, PyAny>, insertion: &Bound<'_, PyAny>) -> PyResult<Self> {
+    #[pyo3(signature = (name, origin, insertion, max_force = None))]
+    fn new(
+        name: String,
+        origin: &Bound<'_, PyAny>,
+        insertion: &Bound<'_, PyAny>,
+        max_force: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let max_force = match max_force.filter(|f| !f.is_none()) {
+            None => None,
+            Some(f) => {
+                let x: f64 = f.extract().map_err(|e| {
+                    crate::error::or_replace(e, || {
+                        pyo3::exceptions::PyTypeError::new_err(format!(
+                            "Muscle.max_force: expected None or a number (N), found {}",
+                            type_name(f)
+                        ))
+                    })
+                })?;
+                if !(x.is_finite() && x > 0.0) {
+                    return Err(crate::error::ModelError::new_err(format!(
+                        "Muscle.max_force: expected a finite value > 0 N, found {x}"
+                    )));
+                }
+                Some(x)
+            }
+        };
         Ok(PyMuscle {
             name,
             origin: extract_attachment(origin, "Muscle.origin")?,
             insertion: extract_attachment(insertion, "Muscle.insertion")?,
+            max_force,
         })
     }
 
@@ -317,8 +347,9 @@ impl PyMuscle {
     }
 
     fn __repr__(&self) -> String {
+        let max = self.max_force.map(|f| format!(", max_force={f:?}")).unwrap_or_default();
         format!(
-            "Muscle({:?}, origin=({}, {}), insertion=({}, {}))",
+            "Muscle({:?}, origin=({}, {}), insertion=({}, {}){max})",
             self.name,
             self.origin.0.repr(),
             fmt_point(self.origin.1),
@@ -330,7 +361,7 @@ impl PyMuscle {
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyType>, Bound<'py, PyTuple>)> {
         let py = slf.py();
         let s = slf.get();
-        let args = (s.name.clone(), s.origin(py)?, s.insertion(py)?).into_pyobject(py)?;
+        let args = (s.name.clone(), s.origin(py)?, s.insertion(py)?, s.max_force).into_pyobject(py)?;
         Ok((slf.get_type(), args))
     }
 }
@@ -348,6 +379,7 @@ impl PyMuscle {
             name: self.name.clone(),
             origin: end(&self.origin, "origin")?,
             insertion: end(&self.insertion, "insertion")?,
+            max_force: self.max_force,
         })
     }
     fn from_core(m: &Muscle) -> Self {
@@ -355,6 +387,7 @@ impl PyMuscle {
             name: m.name.clone(),
             origin: (Body::from_core(&m.origin.link), m.origin.point),
             insertion: (Body::from_core(&m.insertion.link), m.insertion.point),
+            max_force: m.max_force,
         }
     }
 }
@@ -964,6 +997,72 @@ impl PyChain {
             threads,
         };
         crate::induced::induced(py, &self.inner, &args)
+    }
+
+    /// Muscle forces by static optimisation: per sample, the tensions that meet the joint
+    /// torques of the motion at the least activation cost. Returns a StaticOptimization result.
+    ///
+    /// minimise sum_m w_m (F_m / F_max,m)^p + sum_k (r_k / rho_k)^2 subject to
+    /// sum_m R_km F_m + r_k = tau_k at each joint k of `joints` (default: all) and
+    /// 0 <= F_m <= F_max,m. tau: the joint torques of inverse_dynamics (distal form) for
+    /// theta, theta_dot, theta_ddot and the external loads (contacts, free moments, base
+    /// acceleration, as in inverse_dynamics; no muscle forces: they are estimated). R: the
+    /// chain's moment arms (moment_arms), or moment_arms= (..., n, M) given (e.g. exported from
+    /// OpenSim for muscles with via points and wrapping). max_forces: None (every muscle's
+    /// max_force), (M,) or (..., M) per sample (force-length-velocity scaling is the caller's).
+    /// exponent: p > 1 (2: a strictly convex QP, solved exactly). weights: None or (M,) > 0.
+    /// reserves: None (no reserve actuators), a scalar or (n,) optimal torques rho_k > 0, N m.
+    ///
+    /// The solver works on the dual (one multiplier per joint): Newton's method with a line
+    /// search, which for p = 2 is an active-set method that ends at the exact optimum; samples
+    /// of a trajectory start from the previous sample's multipliers. A sample whose torques
+    /// the bounded muscles cannot produce (no reserves) is "infeasible", one that does not
+    /// converge is "max_iterations"; both have NaN forces, and the batch goes on. Raises
+    /// ModelError when a chosen joint is spanned by no muscle and there are no reserves.
+    /// Joint loads from the estimates: inverse_dynamics(..., muscle_forces=so.muscle_forces).
+    #[pyo3(signature = (
+        theta, theta_dot, theta_ddot, *, contact_forces = None, contact_points = None,
+        contact_point_frame = "link", contact_moments = None, base_acceleration = None, max_forces = None,
+        exponent = 2.0, weights = None, reserves = None, moment_arms = None, joints = None, threads = None
+    ))]
+    #[allow(clippy::too_many_arguments)] // The keyword arguments of the analysis, one Rust argument each.
+    fn static_optimization<'py>(
+        &self,
+        py: Python<'py>,
+        theta: &Bound<'py, PyAny>,
+        theta_dot: &Bound<'py, PyAny>,
+        theta_ddot: &Bound<'py, PyAny>,
+        contact_forces: Option<&Bound<'py, PyAny>>,
+        contact_points: Option<&Bound<'py, PyAny>>,
+        contact_point_frame: &str,
+        contact_moments: Option<&Bound<'py, PyAny>>,
+        base_acceleration: Option<&Bound<'py, PyAny>>,
+        max_forces: Option<&Bound<'py, PyAny>>,
+        exponent: f64,
+        weights: Option<&Bound<'py, PyAny>>,
+        reserves: Option<&Bound<'py, PyAny>>,
+        moment_arms: Option<&Bound<'py, PyAny>>,
+        joints: Option<&Bound<'py, PyAny>>,
+        threads: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<crate::optimisation::PyStaticOptimization> {
+        let args = crate::optimisation::Arguments {
+            theta,
+            theta_dot,
+            theta_ddot,
+            contact_forces,
+            contact_points,
+            contact_point_frame,
+            contact_moments,
+            base_acceleration,
+            max_forces,
+            exponent,
+            weights,
+            reserves,
+            moment_arms,
+            joints,
+            threads,
+        };
+        crate::optimisation::static_optimization(py, &self.inner, &args)
     }
 }
 

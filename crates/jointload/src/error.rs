@@ -59,6 +59,27 @@ pub enum Error {
         found: f64,
     },
 
+    /// A value that must be positive is zero or negative (a muscle's maximum force).
+    #[error("{argument}: expected a value > 0 {unit}, found {found}")]
+    NonPositive {
+        /// e.g. `muscles[2].max_force`.
+        argument: String,
+        /// Its unit.
+        unit: &'static str,
+        /// The value given.
+        found: f64,
+    },
+
+    /// A joint that static optimisation must balance is spanned by no muscle, and there is no
+    /// reserve actuator to take its torque.
+    #[error("joints: joint {joint} ({link:?}) is spanned by no muscle and has no reserve actuator (give reserves= or leave the joint out of joints=)")]
+    UnactuatedJoint {
+        /// The joint (1-based).
+        joint: usize,
+        /// The link distal to it.
+        link: String,
+    },
+
     /// A length, an inertia or the base mass is negative.
     #[error("{argument}: expected a value >= 0, found {found}")]
     Negative {
@@ -317,6 +338,8 @@ impl Error {
             Error::NoLinks
             | Error::NonFinite { .. }
             | Error::NonPositiveMass { .. }
+            | Error::NonPositive { .. }
+            | Error::UnactuatedJoint { .. }
             | Error::Negative { .. }
             | Error::UnknownBody { .. }
             | Error::BodyIndexOutOfRange { .. }

@@ -159,6 +159,25 @@ impl<'a> Inputs<'a> {
         self
     }
 
+    /// Samples `a..b` of every input, as inputs of their own (the shapes must have been
+    /// checked).
+    pub fn window(&self, chain: &Chain, a: usize, b: usize) -> Inputs<'a> {
+        let (n, m, c) = (chain.n_links(), chain.n_muscles(), chain.n_contacts());
+        let cut = |v: &'a [f64], per: usize| &v[a * per..b * per];
+        Inputs {
+            theta: cut(self.theta, n),
+            theta_dot: cut(self.theta_dot, n),
+            theta_ddot: self.theta_ddot.map(|v| cut(v, n)),
+            joint_torque: self.joint_torque.map(|v| cut(v, n)),
+            muscle_forces: self.muscle_forces.map(|v| cut(v, m)),
+            contact_forces: self.contact_forces.map(|v| cut(v, 2 * c)),
+            contact_points: self.contact_points.map(|v| cut(v, 2 * c)),
+            contact_point_frame: self.contact_point_frame,
+            contact_moments: self.contact_moments.map(|v| cut(v, c)),
+            base_acceleration: self.base_acceleration.map(|v| cut(v, 2)),
+        }
+    }
+
     /// Number of samples, checking that `theta` holds a whole number of them.
     pub fn n_samples(&self, chain: &Chain) -> Result<usize> {
         samples_in(chain, self.theta)

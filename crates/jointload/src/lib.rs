@@ -127,6 +127,7 @@ pub mod inverse_dynamics;
 pub mod kernel;
 pub mod lanes;
 pub mod model;
+pub mod optimisation;
 pub mod outputs;
 pub mod paper;
 pub mod par;

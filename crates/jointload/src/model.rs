@@ -131,12 +131,21 @@ pub struct Muscle {
     pub origin: Attachment,
     /// The other attachment.
     pub insertion: Attachment,
+    /// Maximum isometric force F_max, N (> 0), if known: the scale of the muscle's activation
+    /// in static optimisation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_force: Option<f64>,
 }
 
 impl Muscle {
     /// A muscle from its two attachments.
     pub fn new(name: impl Into<String>, origin: impl Into<Attachment>, insertion: impl Into<Attachment>) -> Self {
-        Muscle { name: name.into(), origin: origin.into(), insertion: insertion.into() }
+        Muscle { name: name.into(), origin: origin.into(), insertion: insertion.into(), max_force: None }
+    }
+    /// With a maximum isometric force, N.
+    pub fn with_max_force(mut self, max_force: f64) -> Self {
+        self.max_force = Some(max_force);
+        self
     }
 }
 
@@ -366,6 +375,16 @@ impl Chain {
             check_point(|| format!("muscles[{mi}].insertion.point"), m.insertion.point)?;
             if a == b {
                 return Err(Error::MuscleOnOneBody { index: mi, muscle: m.name.clone(), body: names[a].clone() });
+            }
+            if let Some(f) = m.max_force {
+                check_finite(|| format!("muscles[{mi}].max_force"), f)?;
+                if f <= 0.0 {
+                    return Err(Error::NonPositive {
+                        argument: format!("muscles[{mi}].max_force"),
+                        unit: "N",
+                        found: f,
+                    });
+                }
             }
             let (proximal, proximal_point, distal, distal_point) = if a < b {
                 (a, m.origin.point, b, m.insertion.point)

@@ -147,6 +147,18 @@ registry! {
         "The force of the world on the body of each constrained contact, at its point, that holds the point fixed (world frame).";
     ConstraintForceContributions "constraint_force_contributions" [Constraint, Source, Xy] "N"
         "Each source's part of constraint_force.";
+    MuscleForces "muscle_forces" [Muscle] "N"
+        "The muscle tensions static optimisation estimates: the minimum of the activation cost that meets the joint torques within the muscles' bounds.";
+    Activation "activation" [Muscle] "1"
+        "muscle_forces / F_max: each muscle's activation (0 to 1).";
+    ReserveTorque "reserve_torque" [Joint] "N·m"
+        "The torque of each joint's reserve actuator in static optimisation (0 where there is none or the joint is not balanced).";
+    Objective "objective" [] "1"
+        "The value of the static-optimisation cost at the estimate: Σ w_m (F_m/F_max,m)^p + Σ (r_k/ρ_k)².";
+    Iterations "iterations" [] "1"
+        "The number of solver iterations static optimisation took for the sample.";
+    Status "status" [] "1"
+        "The static-optimisation status code of the sample: 0 optimal, 1 infeasible, 2 max_iterations, 3 a non-finite input (the order of `STATUS`).";
 }
 
 /// The outputs of an induced analysis: the totals, then the per-source parts.
@@ -157,6 +169,17 @@ pub const INDUCED: [Output; 6] = [
     Output::ThetaDdotContributions,
     Output::JointForceContributions,
     Output::ConstraintForceContributions,
+];
+
+/// The outputs of static optimisation.
+pub const STATIC_OPTIMIZATION: [Output; 7] = [
+    Output::MuscleForces,
+    Output::Activation,
+    Output::ReserveTorque,
+    Output::JointTorque,
+    Output::Objective,
+    Output::Iterations,
+    Output::Status,
 ];
 
 /// How many outputs there are.

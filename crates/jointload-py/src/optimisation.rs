@@ -1,0 +1,249 @@
+//! Bindings of [`jointload::optimisation`]: `Chain.static_optimization` and its result.
+//!
+//! As for inverse dynamics: the inputs are converted and checked while attached, the outputs
+//! are zeroed numpy arrays of their final shape that the core writes while the interpreter is
+//! released, then made read-only; the status codes become an array of their names.
+
+use std::sync::Arc;
+
+use jointload::error::{fmt_shape, Extent};
+use jointload::optimisation::{static_optimization_into, MaxForces, Settings, STATUS};
+use jointload::outputs::{Dims, STATIC_OPTIMIZATION};
+use jointload::{Buffers, Chain, Output};
+use numpy::prelude::*;
+use numpy::PyArrayDyn;
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+
+use crate::arrays::{as_f64_array, freeze, guard, internal_error, slice, zeros, Raw};
+use crate::error::{shape, to_py};
+use crate::inputs::{convert, Given};
+use crate::options::{parse_joints, parse_point_frame, parse_threads};
+
+/// The Python arguments of `Chain.static_optimization`, as received.
+pub struct Arguments<'a, 'py> {
+    pub theta: &'a Bound<'py, PyAny>,
+    pub theta_dot: &'a Bound<'py, PyAny>,
+    pub theta_ddot: &'a Bound<'py, PyAny>,
+    pub contact_forces: Option<&'a Bound<'py, PyAny>>,
+    pub contact_points: Option<&'a Bound<'py, PyAny>>,
+    pub contact_point_frame: &'a str,
+    pub contact_moments: Option<&'a Bound<'py, PyAny>>,
+    pub base_acceleration: Option<&'a Bound<'py, PyAny>>,
+    pub max_forces: Option<&'a Bound<'py, PyAny>>,
+    pub exponent: f64,
+    pub weights: Option<&'a Bound<'py, PyAny>>,
+    pub reserves: Option<&'a Bound<'py, PyAny>>,
+    pub moment_arms: Option<&'a Bound<'py, PyAny>>,
+    pub joints: Option<&'a Bound<'py, PyAny>>,
+    pub threads: Option<&'a Bound<'py, PyAny>>,
+}
+
+/// An optional float64 array argument, converted, with its shape.
+fn optional<'py>(
+    py: Python<'py>,
+    obj: Option<&Bound<'py, PyAny>>,
+    argument: &str,
+) -> PyResult<Option<Bound<'py, PyArrayDyn<f64>>>> {
+    obj.filter(|o| !o.is_none()).map(|o| as_f64_array(py, o, argument)).transpose()
+}
+
+/// `Chain.static_optimization`.
+pub fn static_optimization<'py>(
+    py: Python<'py>,
+    chain: &Arc<Chain>,
+    a: &Arguments<'_, 'py>,
+) -> PyResult<PyStaticOptimization> {
+    let frame = parse_point_frame(a.contact_point_frame)?;
+    let parallelism = parse_threads(a.threads)?;
+    let joints = parse_joints(chain, a.joints, true)?.ok_or_else(internal_error)?;
+    let converted = convert(
+        py,
+        chain,
+        &Given {
+            theta: Some(a.theta),
+            theta_dot: Some(a.theta_dot),
+            theta_ddot: Some(a.theta_ddot),
+            contact_forces: a.contact_forces,
+            contact_points: a.contact_points,
+            contact_moments: a.contact_moments,
+            base_acceleration: a.base_acceleration,
+            ..Default::default()
+        },
+    )?;
+    let batch = converted.batch.clone();
+    let (n, m) = (chain.n_links(), chain.n_muscles());
+    let with_batch = |tail: &[usize]| batch.iter().chain(tail).copied().collect::<Vec<usize>>();
+    // max_forces: (M,) for every sample, or (..., M) per sample.
+    let max_forces = optional(py, a.max_forces, "max_forces")?;
+    let per_sample = match &max_forces {
+        Some(f) if f.shape() == [m] => Some(false),
+        Some(f) if f.shape() == with_batch(&[m]).as_slice() => Some(true),
+        Some(f) => {
+            return Err(shape(
+                "max_forces",
+                Extent::Shape(vec![m]),
+                Extent::Shape(f.shape().to_vec()),
+                format!("{m} muscles, or theta's batch shape {} then {m} muscles", fmt_shape(&batch)),
+            ))
+        }
+        None => None,
+    };
+    let weights = optional(py, a.weights, "weights")?;
+    if let Some(w) = &weights {
+        if w.shape() != [m] {
+            return Err(shape(
+                "weights",
+                Extent::Shape(vec![m]),
+                Extent::Shape(w.shape().to_vec()),
+                format!("{m} muscles"),
+            ));
+        }
+    }
+    // reserves: a scalar (every joint) or (n,).
+    let reserves = optional(py, a.reserves, "reserves")?;
+    let reserves: Option<Vec<f64>> = match &reserves {
+        None => None,
+        Some(r) => {
+            let g = guard(r)?;
+            let v = slice(&g)?;
+            match r.shape() {
+                [] => Some(vec![v[0]; n]),
+                [k] if *k == n => Some(v.to_vec()),
+                sh => {
+                    return Err(shape(
+                        "reserves",
+                        Extent::ScalarOrShape(vec![n]),
+                        Extent::Shape(sh.to_vec()),
+                        "one optimal torque per joint, N m",
+                    ))
+                }
+            }
+        }
+    };
+    let arms = optional(py, a.moment_arms, "moment_arms")?;
+    if let Some(r) = &arms {
+        let want = with_batch(&[n, m]);
+        if r.shape() != want.as_slice() {
+            return Err(shape(
+                "moment_arms",
+                Extent::Shape(want),
+                Extent::Shape(r.shape().to_vec()),
+                format!("theta's batch shape {}, then {n} joints x {m} muscles", fmt_shape(&batch)),
+            ));
+        }
+    }
+    let guards = converted.guards()?;
+    let inputs = guards.inputs(frame)?;
+    let max_guard = max_forces.as_ref().map(guard).transpose()?;
+    let weight_guard = weights.as_ref().map(guard).transpose()?;
+    let arm_guard = arms.as_ref().map(guard).transpose()?;
+    let max_slice = max_guard.as_ref().map(slice).transpose()?;
+    let settings = Settings {
+        exponent: a.exponent,
+        weights: weight_guard.as_ref().map(slice).transpose()?,
+        max_forces: match (max_slice, per_sample) {
+            (Some(f), Some(true)) => MaxForces::PerSample(f),
+            (Some(f), _) => MaxForces::PerMuscle(f),
+            (None, _) => MaxForces::Model,
+        },
+        reserves: reserves.as_deref(),
+        moment_arms: arm_guard.as_ref().map(slice).transpose()?,
+        joints: Some(&joints),
+        parallelism,
+    };
+    let dims = Dims::of(chain);
+    let hint = || "; split the batch".to_owned();
+    let arrays = STATIC_OPTIMIZATION
+        .iter()
+        .map(|&o| zeros(py, &o.shape(&batch, &dims), o.name(), &hint))
+        .collect::<PyResult<Vec<_>>>()?;
+    let mut raw: Vec<Raw> = arrays.iter().map(Raw::of).collect();
+    let result = py.detach(|| {
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let mut out = Buffers::new();
+            for (&o, r) in STATIC_OPTIMIZATION.iter().zip(raw.iter_mut()) {
+                // SAFETY: the data of a distinct array created above, not yet shown to Python.
+                out.set(o, Some(unsafe { r.slice() }));
+            }
+            static_optimization_into(chain, &inputs, &settings, out)
+        }))
+    });
+    match result {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => return Err(to_py(e)),
+        Err(_) => return Err(internal_error()),
+    }
+    let get = |o: Output| arrays[STATIC_OPTIMIZATION.iter().position(|&x| x == o).unwrap_or(0)].clone();
+    // The codes as integers and as names.
+    let np = crate::arrays::numpy(py)?;
+    let codes = get(Output::Status).call_method1("astype", ("int64",))?;
+    let status = np.call_method1("array", (PyTuple::new(py, STATUS)?,))?.get_item(&codes)?;
+    status.getattr("flags")?.setattr("writeable", false)?;
+    let iterations = get(Output::Iterations).call_method1("astype", ("int64",))?;
+    iterations.getattr("flags")?.setattr("writeable", false)?;
+    Ok(PyStaticOptimization {
+        muscle_forces: freeze(get(Output::MuscleForces)),
+        activation: freeze(get(Output::Activation)),
+        reserve_torque: freeze(get(Output::ReserveTorque)),
+        joint_torque: freeze(get(Output::JointTorque)),
+        objective: freeze(get(Output::Objective)),
+        iterations: iterations.unbind(),
+        status: status.unbind(),
+        joints: PyTuple::new(py, &joints)?.unbind(),
+        batch,
+    })
+}
+
+/// The result of `Chain.static_optimization` for a batch, arrays with theta's batch shape
+/// `...` in front (read-only).
+///
+/// muscle_forces (..., M): the estimated tensions, N; activation (..., M): muscle_forces /
+/// F_max; reserve_torque (..., n): the reserve actuators' torques, N m (0 where there is none
+/// or the joint is not in `joints`); joint_torque (..., n): the torques the muscles meet
+/// (inverse dynamics, distal form), N m; objective (...): the cost at the estimate;
+/// iterations (...): solver iterations (int64); status (...): "optimal", "infeasible",
+/// "max_iterations" or "non_finite_input" (jointload.STATUS). A sample that is not "optimal"
+/// has NaN forces, activations, reserves and objective.
+#[pyclass(frozen, module = "jointload._jointload", name = "StaticOptimization")]
+pub struct PyStaticOptimization {
+    /// (..., M): the estimated muscle tensions, N.
+    #[pyo3(get)]
+    muscle_forces: Py<PyArrayDyn<f64>>,
+    /// (..., M): muscle_forces / F_max.
+    #[pyo3(get)]
+    activation: Py<PyArrayDyn<f64>>,
+    /// (..., n): the reserve actuators' torques, N m.
+    #[pyo3(get)]
+    reserve_torque: Py<PyArrayDyn<f64>>,
+    /// (..., n): the joint torques of inverse dynamics the muscles meet, N m.
+    #[pyo3(get)]
+    joint_torque: Py<PyArrayDyn<f64>>,
+    /// (...): the cost at the estimate.
+    #[pyo3(get)]
+    objective: Py<PyArrayDyn<f64>>,
+    /// (...): solver iterations.
+    #[pyo3(get)]
+    iterations: Py<PyAny>,
+    /// (...): the status of each sample (see jointload.STATUS).
+    #[pyo3(get)]
+    status: Py<PyAny>,
+    /// The joints whose torques the muscles meet.
+    #[pyo3(get)]
+    joints: Py<PyTuple>,
+    batch: Vec<usize>,
+}
+
+#[pymethods]
+impl PyStaticOptimization {
+    /// The batch shape (theta's leading shape).
+    #[getter]
+    fn batch_shape<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, &self.batch)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let joints: Vec<usize> = self.joints.bind(py).extract().unwrap_or_default();
+        format!("StaticOptimization(batch_shape={}, joints={})", fmt_shape(&self.batch), fmt_shape(&joints))
+    }
+}

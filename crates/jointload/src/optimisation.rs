@@ -1,0 +1,755 @@
+//! Muscle forces by static optimisation: the tensions that meet the joint torques of a
+//! recorded motion at the least activation cost.
+//!
+//! Per sample, with the joint torques τ of inverse dynamics (distal form, no muscle forces),
+//! the moment arms R (the chain's geometry, [`crate::dynamics::moment_arms`], or given) and the
+//! joints chosen:
+//!
+//! $$\min_{F, r}\ \sum_m w_m\Big(\frac{F_m}{F_{\max,m}}\Big)^p + \sum_k \Big(\frac{r_k}{\rho_k}\Big)^2
+//! \quad\text{s.t.}\quad \sum_m R_{km}F_m + r_k = \tau_k\ (k \in \text{joints}),\qquad
+//! 0 \le F_m \le F_{\max,m},$$
+//!
+//! with reserve actuators r_k (optimal torques ρ_k) only when asked for.
+//!
+//! ## The solver
+//!
+//! The cost is separable and the bounds are a box, so the problem is solved through its dual,
+//! a concave function of one multiplier per joint (J ≤ n of them, against M + J primal
+//! variables): for multipliers λ, each variable minimises its own term of the Lagrangian,
+//! $x_i(\lambda) = \arg\min_{l_i \le x \le u_i} c_i(x) - s_i x$ with $s = A^{\mathsf T}\lambda$, in
+//! closed form (for p = 2, $x_i = \mathrm{clip}(s_i/h_i)$). The dual gradient is the
+//! equality residual $b - A x(\lambda)$ and its (generalised) Hessian is $-A D A^{\mathsf T}$,
+//! D the derivatives $dx_i/ds_i$ of the variables strictly inside their bounds. Newton's
+//! method on the dual with a backtracking line search ([`solve`]) needs one J × J Cholesky
+//! per iteration. For p = 2 the dual is piecewise quadratic and the method is an active-set
+//! method: once the set of muscles at their bounds is the optimal one, one Newton step lands
+//! on the optimum exactly (the equality residual is then rounding only); for other p > 1 it
+//! converges superlinearly. Along a trajectory each sample starts from the multipliers of
+//! the previous one, and most samples then take one or two iterations.
+//!
+//! A sample whose torques no tensions within the bounds can produce is "infeasible": the dual
+//! is unbounded, and the iterates are tested for a certificate — a direction d with
+//! $d^{\mathsf T}\tau > \max_{0 \le F \le F_{\max}} d^{\mathsf T}RF$. With reserves every sample
+//! is feasible. A sample that neither converges nor is proved infeasible within
+//! [`MAX_ITERATIONS`] is "max_iterations". Either way its forces are NaN, and the other samples
+//! are not affected. The exponent must be > 1: at p = 1 the cost is linear and the optimum need
+//! not be unique (the dual has no derivative to follow).
+
+// The solver's loops index rows and variables of small dense matrices, as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
+use crate::dynamics::moment_arms_into;
+use crate::error::{Error, Extent, Result};
+use crate::inputs::{Inputs, Options, Parallelism};
+use crate::inverse_dynamics::inverse_dynamics_into;
+use crate::model::Chain;
+use crate::outputs::{Buffers, Dims, Output, STATIC_OPTIMIZATION};
+
+/// The status codes, in the order of their values in the `status` output.
+pub const STATUS: [&str; 4] = ["optimal", "infeasible", "max_iterations", "non_finite_input"];
+
+/// The solver's iteration limit per sample.
+pub const MAX_ITERATIONS: usize = 100;
+
+/// The outcome of one sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Status {
+    /// Solved: the KKT conditions hold.
+    Optimal = 0,
+    /// No tensions within the bounds produce the torques (and there are no reserves).
+    Infeasible = 1,
+    /// Neither solved nor proved infeasible within [`MAX_ITERATIONS`].
+    MaxIterations = 2,
+    /// An input of the sample (angle, velocity, acceleration, load, moment arm, bound) is NaN
+    /// or infinite.
+    NonFiniteInput = 3,
+}
+
+impl Status {
+    /// Its name in [`STATUS`].
+    pub fn name(self) -> &'static str {
+        STATUS[self as usize]
+    }
+}
+
+/// The muscles' upper bounds F_max.
+#[derive(Debug, Clone, Copy, Default)]
+pub enum MaxForces<'a> {
+    /// The model's `max_force` of each muscle.
+    #[default]
+    Model,
+    /// One per muscle (M values).
+    PerMuscle(&'a [f64]),
+    /// One per muscle and sample (N × M values, e.g. scaled by force–length–velocity).
+    PerSample(&'a [f64]),
+}
+
+/// What static optimisation minimises, and over which joints.
+#[derive(Debug, Clone, Copy)]
+pub struct Settings<'a> {
+    /// The exponent p (> 1) of the activation cost; 2 by default.
+    pub exponent: f64,
+    /// The weights w_m (M values, > 0); 1 by default.
+    pub weights: Option<&'a [f64]>,
+    /// The upper bounds.
+    pub max_forces: MaxForces<'a>,
+    /// Reserve actuators: one optimal torque ρ_k (> 0, N·m) per joint (n values); none by
+    /// default.
+    pub reserves: Option<&'a [f64]>,
+    /// The moment arms R (N × n × M, as [`crate::dynamics::moment_arms`]); the chain's own by
+    /// default.
+    pub moment_arms: Option<&'a [f64]>,
+    /// The joints whose torques the muscles must meet (1-based); all by default.
+    pub joints: Option<&'a [usize]>,
+    /// Threads over chunks of samples.
+    pub parallelism: Parallelism,
+}
+
+impl Default for Settings<'_> {
+    fn default() -> Self {
+        Settings {
+            exponent: 2.0,
+            weights: None,
+            max_forces: MaxForces::Model,
+            reserves: None,
+            moment_arms: None,
+            joints: None,
+            parallelism: Parallelism::default(),
+        }
+    }
+}
+
+/// The estimates of a batch, row-major over samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StaticOptimization {
+    /// Number of samples N.
+    pub n_samples: usize,
+    /// `N × M` tensions, N (NaN where the sample is not optimal).
+    pub muscle_forces: Vec<f64>,
+    /// `N × M` activations F / F_max.
+    pub activation: Vec<f64>,
+    /// `N × n` reserve torques, N·m.
+    pub reserve_torque: Vec<f64>,
+    /// `N × n` joint torques the muscles meet (inverse dynamics, distal form), N·m.
+    pub joint_torque: Vec<f64>,
+    /// `N` values of the cost at the estimate.
+    pub objective: Vec<f64>,
+    /// `N` iteration counts.
+    pub iterations: Vec<f64>,
+    /// `N` status codes (see [`STATUS`]).
+    pub status: Vec<f64>,
+}
+
+/// Samples per work item (and per batch of inverse dynamics and moment arms inside one).
+const CHUNK: usize = 256;
+
+/// The checked settings of a batch.
+struct Problem<'a> {
+    joints: Vec<usize>,
+    weights: Vec<f64>,
+    max_forces: MaxForces<'a>,
+    model_max: Vec<f64>,
+    reserves: Option<&'a [f64]>,
+    moment_arms: Option<&'a [f64]>,
+    exponent: f64,
+}
+
+/// Check the settings against the chain and the batch.
+fn problem<'a>(chain: &Chain, big_n: usize, s: &Settings<'a>) -> Result<Problem<'a>> {
+    let (n, m) = (chain.n_links(), chain.n_muscles());
+    if !(s.exponent > 1.0 && s.exponent.is_finite()) {
+        return Err(Error::InvalidOption {
+            argument: "exponent".into(),
+            expected: "a finite number > 1 (p = 1 makes the cost linear, with no unique optimum)".into(),
+            found: s.exponent.to_string(),
+        });
+    }
+    let joints = crate::contributions::select_joints(chain, s.joints)?;
+    let values = |argument: &str, v: &[f64], len: usize, layout: String| -> Result<()> {
+        if v.len() != len {
+            return Err(Error::shape(argument, Extent::Values(len), Extent::Values(v.len()), layout));
+        }
+        Ok(())
+    };
+    let positive = |argument: &str, v: &[f64], what: &dyn Fn(usize) -> String| -> Result<()> {
+        match v.iter().position(|&x| !(x > 0.0 && x.is_finite())) {
+            Some(i) => Err(Error::InvalidOption {
+                argument: argument.into(),
+                expected: "finite values > 0".into(),
+                found: format!("{} at {}", v[i], what(i)),
+            }),
+            None => Ok(()),
+        }
+    };
+    let muscle = |i: usize| format!("muscle {i} ({:?})", chain.muscle_names()[i]);
+    let weights = match s.weights {
+        Some(w) => {
+            values("weights", w, m, format!("{m} muscles"))?;
+            positive("weights", w, &muscle)?;
+            w.to_vec()
+        }
+        None => vec![1.0; m],
+    };
+    if let Some(r) = s.reserves {
+        values("reserves", r, n, format!("{n} joints"))?;
+        positive("reserves", r, &|k| format!("joint {}", k + 1))?;
+    }
+    if let Some(r) = s.moment_arms {
+        values("moment_arms", r, big_n * n * m, format!("{big_n} samples x {n} joints x {m} muscles"))?;
+    }
+    let mut model_max = vec![f64::NAN; m];
+    match s.max_forces {
+        MaxForces::Model => {
+            for (i, mu) in chain.spec().muscles.iter().enumerate() {
+                model_max[i] = mu.max_force.ok_or_else(|| Error::InvalidOption {
+                    argument: "max_forces".into(),
+                    expected:
+                        "the muscles' maximum forces (give max_forces=, or max_force to every muscle of the model)"
+                            .into(),
+                    found: format!("none for {} ", muscle(i)),
+                })?;
+            }
+        }
+        MaxForces::PerMuscle(f) => {
+            values("max_forces", f, m, format!("{m} muscles"))?;
+            positive("max_forces", f, &muscle)?;
+            model_max.copy_from_slice(f);
+        }
+        MaxForces::PerSample(f) => {
+            values("max_forces", f, big_n * m, format!("{big_n} samples x {m} muscles"))?;
+            // A non-finite bound makes its sample non-finite; a finite one must be > 0.
+            if let Some(i) = f.iter().position(|&x| x.is_finite() && x <= 0.0) {
+                return Err(Error::InvalidOption {
+                    argument: "max_forces".into(),
+                    expected: "values > 0".into(),
+                    found: format!("{} at sample {}, {}", f[i], i / m, muscle(i % m)),
+                });
+            }
+        }
+    }
+    if s.reserves.is_none() && s.moment_arms.is_none() {
+        for &k in &joints {
+            if !chain.muscles().iter().any(|mu| mu.spans(k)) {
+                return Err(Error::UnactuatedJoint {
+                    joint: k,
+                    link: chain.body_name(k).unwrap_or_default().to_owned(),
+                });
+            }
+        }
+    }
+    Ok(Problem {
+        joints,
+        weights,
+        max_forces: s.max_forces,
+        model_max,
+        reserves: s.reserves,
+        moment_arms: s.moment_arms,
+        exponent: s.exponent,
+    })
+}
+
+/// One sample's problem in the solver's form: J equality rows over the variables (the M
+/// muscles, then one reserve per row when there are reserves), A row-major J × V.
+pub struct Qp {
+    /// Rows J and variables V.
+    pub rows: usize,
+    /// Variables: M muscles, then the reserves.
+    pub vars: usize,
+    /// Muscles M (the first M variables).
+    pub muscles: usize,
+    /// J × V.
+    pub a: Vec<f64>,
+    /// J right-hand sides (the joint torques).
+    pub b: Vec<f64>,
+    /// Per variable: the weight w (muscles) and the scale F_max (muscles) or ρ (reserves).
+    pub weight: Vec<f64>,
+    /// Per variable: F_max of a muscle, ρ of a reserve.
+    pub scale: Vec<f64>,
+    /// The exponent p of the muscle terms (reserves are always squared).
+    pub exponent: f64,
+}
+
+/// The solver's working vectors (allocated once per worker).
+#[derive(Default)]
+pub struct Work {
+    s: Vec<f64>,
+    x: Vec<f64>,
+    d: Vec<f64>,
+    g: Vec<f64>,
+    k: Vec<f64>,
+    step: Vec<f64>,
+    trial: Vec<f64>,
+    pre: Vec<f64>,
+}
+
+impl Qp {
+    /// The minimiser of variable i's Lagrangian term c_i(x) − s x over its bounds, and its
+    /// derivative in s (0 at a bound).
+    #[inline]
+    fn var(&self, i: usize, s: f64) -> (f64, f64) {
+        let scale = self.scale[i];
+        if i >= self.muscles {
+            // (r / ρ)²: r = s ρ² / 2, unbounded.
+            let d = 0.5 * scale * scale;
+            return (s * d, d);
+        }
+        let (w, p) = (self.weight[i], self.exponent);
+        if s <= 0.0 {
+            // At the kink s = 0 the muscle is about to leave its lower bound: its derivative
+            // there is taken as the p = 2 curvature, so that a cold start (λ = 0) moves.
+            return (0.0, if s == 0.0 { self.reference(i) } else { 0.0 });
+        }
+        // w p x^{p−1} / F^p = s.
+        let x =
+            if p == 2.0 { s * scale * scale / (2.0 * w) } else { scale * (s * scale / (w * p)).powf(1.0 / (p - 1.0)) };
+        if x >= scale {
+            (scale, 0.0)
+        } else if p == 2.0 {
+            (x, scale * scale / (2.0 * w))
+        } else {
+            (x, x / ((p - 1.0) * s))
+        }
+    }
+
+    /// A curvature scale of variable i (dx/ds of the p = 2 term with the same bound and
+    /// weight): for regularising and preconditioning the dual steps.
+    #[inline]
+    fn reference(&self, i: usize) -> f64 {
+        let scale = self.scale[i];
+        if i >= self.muscles {
+            0.5 * scale * scale
+        } else {
+            scale * scale / (2.0 * self.weight[i])
+        }
+    }
+
+    /// Variable i's cost term at x.
+    #[inline]
+    pub fn cost(&self, i: usize, x: f64) -> f64 {
+        let scale = self.scale[i];
+        if i >= self.muscles {
+            let r = x / scale;
+            return r * r;
+        }
+        let a = x / scale;
+        self.weight[i] * if self.exponent == 2.0 { a * a } else { a.powf(self.exponent) }
+    }
+
+    /// x(λ) into `w.x` (and derivatives into `w.d`, s into `w.s`); returns the dual value.
+    fn primal(&self, lambda: &[f64], w: &mut Work) -> f64 {
+        let (j, v) = (self.rows, self.vars);
+        let mut q = 0.0;
+        for r in 0..j {
+            q += lambda[r] * self.b[r];
+        }
+        for i in 0..v {
+            let mut s = 0.0;
+            for r in 0..j {
+                s += self.a[r * v + i] * lambda[r];
+            }
+            let (x, d) = self.var(i, s);
+            w.s[i] = s;
+            w.x[i] = x;
+            w.d[i] = d;
+            q += self.cost(i, x) - s * x;
+        }
+        q
+    }
+
+    /// Whether direction `d` (J values) certifies that no x within the bounds meets A x = b:
+    /// dᵀb exceeds the largest dᵀA x over the box (only muscles are bounded).
+    fn certifies_infeasible(&self, d: &[f64]) -> bool {
+        if self.vars > self.muscles {
+            return false;
+        }
+        let (j, v) = (self.rows, self.vars);
+        let norm = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm.is_nan() || norm <= 0.0 {
+            return false;
+        }
+        let (mut db, mut size) = (0.0, 0.0);
+        for r in 0..j {
+            db += d[r] * self.b[r];
+            size += (d[r] * self.b[r]).abs();
+        }
+        let mut support = 0.0;
+        for i in 0..v {
+            let mut c = 0.0;
+            for r in 0..j {
+                c += self.a[r * v + i] * d[r];
+            }
+            support += self.scale[i] * c.max(0.0);
+            size += self.scale[i] * c.abs();
+        }
+        db - support > 1e-9 * size
+    }
+}
+
+/// Solve one sample from the multipliers `lambda` (J values, a warm start; the solution's on
+/// return). Returns the status and the iteration count; the solution is in `w.x`.
+pub fn solve(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> (Status, usize) {
+    let (j, v) = (qp.rows, qp.vars);
+    for buf in [&mut w.s, &mut w.x, &mut w.d] {
+        buf.resize(v, 0.0);
+    }
+    for buf in [&mut w.g, &mut w.step, &mut w.trial, &mut w.pre] {
+        buf.resize(j, 0.0);
+    }
+    w.k.resize(j * j, 0.0);
+    let bscale = qp.b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    let mut q = qp.primal(lambda, w);
+    for it in 0..=MAX_ITERATIONS {
+        // The equality residual, and its scale: the torques and the terms that make them.
+        let mut res = 0.0f64;
+        let mut size = bscale;
+        for r in 0..j {
+            let mut ax = 0.0;
+            for i in 0..v {
+                let t = qp.a[r * v + i] * w.x[i];
+                ax += t;
+                size = size.max(t.abs());
+            }
+            w.g[r] = qp.b[r] - ax;
+            res = res.max(w.g[r].abs());
+        }
+        if res <= 1e-12 * size {
+            return (Status::Optimal, it);
+        }
+        if it == MAX_ITERATIONS {
+            break;
+        }
+        if qp.certifies_infeasible(lambda) || qp.certifies_infeasible(&w.g) {
+            return (Status::Infeasible, it);
+        }
+        // K = A D Aᵀ, regularised (relative to the same product with every variable free)
+        // where the free variables do not span the rows.
+        for r1 in 0..j {
+            for r2 in 0..=r1 {
+                let mut k = 0.0;
+                for i in 0..v {
+                    k += qp.a[r1 * v + i] * w.d[i] * qp.a[r2 * v + i];
+                }
+                w.k[r1 * j + r2] = k;
+                w.k[r2 * j + r1] = k;
+            }
+        }
+        for r in 0..j {
+            let full: f64 = (0..v).map(|i| qp.a[r * v + i].powi(2) * qp.reference(i)).sum();
+            w.pre[r] = full.max(1e-300);
+            w.k[r * j + r] += 1e-12 * w.pre[r];
+        }
+        let newton = cholesky(&mut w.k, j);
+        if newton {
+            w.step.copy_from_slice(&w.g);
+            cholesky_solve(&w.k, j, &mut w.step);
+        }
+        let mut accepted = newton && line_search(qp, lambda, w, &mut q);
+        if !accepted {
+            // Steepest ascent, preconditioned by the all-free curvature.
+            for r in 0..j {
+                w.step[r] = w.g[r] / w.pre[r];
+            }
+            accepted = line_search(qp, lambda, w, &mut q);
+        }
+        if !accepted {
+            // No ascent left at the precision of the dual: restore x(λ) and stop.
+            qp.primal(lambda, w);
+            return (if qp.certifies_infeasible(&w.g) { Status::Infeasible } else { Status::MaxIterations }, it + 1);
+        }
+    }
+    (Status::MaxIterations, MAX_ITERATIONS)
+}
+
+/// Backtracking along `w.step` on the (concave) dual: accept the first t with sufficient
+/// ascent, updating λ, x(λ) and the dual value `q`; false if none is found.
+fn line_search(qp: &Qp, lambda: &mut [f64], w: &mut Work, q: &mut f64) -> bool {
+    let j = qp.rows;
+    let slope: f64 = (0..j).map(|r| w.g[r] * w.step[r]).sum();
+    if slope.is_nan() || slope <= 0.0 {
+        return false;
+    }
+    let res = w.g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let mut t = 1.0;
+    for attempt in 0..60 {
+        for r in 0..j {
+            w.trial[r] = lambda[r] + t * w.step[r];
+        }
+        let trial = std::mem::take(&mut w.trial);
+        let qt = qp.primal(&trial, w);
+        w.trial = trial;
+        // The full step is also taken when it shrinks the residual (the dual's gradient)
+        // without lowering the dual beyond its rounding: near the optimum the dual's values
+        // differ by less than their rounding, and only the residual still tells a better
+        // point from a worse one.
+        let shrinks = attempt == 0 && qt >= *q - 64.0 * f64::EPSILON * q.abs().max(qt.abs()) && {
+            let mut after = 0.0f64;
+            for r in 0..j {
+                let ax: f64 = (0..qp.vars).map(|i| qp.a[r * qp.vars + i] * w.x[i]).sum();
+                after = after.max((qp.b[r] - ax).abs());
+            }
+            after <= 0.5 * res
+        };
+        if shrinks || qt >= *q + 1e-4 * t * slope {
+            lambda.copy_from_slice(&w.trial);
+            *q = qt;
+            return true;
+        }
+        t *= 0.5;
+    }
+    // x(λ) must stay that of λ.
+    qp.primal(lambda, w);
+    false
+}
+
+/// In-place Cholesky of a small SPD matrix (row-major, lower triangle); false if a pivot is
+/// not positive.
+fn cholesky(a: &mut [f64], n: usize) -> bool {
+    for k in 0..n {
+        let mut s = a[k * n + k];
+        for p in 0..k {
+            s -= a[k * n + p] * a[k * n + p];
+        }
+        if s.is_nan() || s <= 0.0 {
+            return false;
+        }
+        let l = s.sqrt();
+        a[k * n + k] = l;
+        for i in k + 1..n {
+            let mut x = a[i * n + k];
+            for p in 0..k {
+                x -= a[i * n + p] * a[k * n + p];
+            }
+            a[i * n + k] = x / l;
+        }
+    }
+    true
+}
+
+fn cholesky_solve(a: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let mut x = b[i];
+        for p in 0..i {
+            x -= a[i * n + p] * b[p];
+        }
+        b[i] = x / a[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut x = b[i];
+        for p in i + 1..n {
+            x -= a[p * n + i] * b[p];
+        }
+        b[i] = x / a[i * n + i];
+    }
+}
+
+/// The muscle forces that meet the joint torques of every sample at the least cost.
+///
+/// `inputs` is built with [`Inputs::new`] (θ, θ̇, θ̈ and the external loads; no muscle forces:
+/// they are what is estimated). See the module docs for the problem and the solver.
+pub fn static_optimization(chain: &Chain, inputs: &Inputs<'_>, settings: &Settings<'_>) -> Result<StaticOptimization> {
+    let big_n = inputs.n_samples(chain)?;
+    let (n, m) = (chain.n_links(), chain.n_muscles());
+    let mut r = StaticOptimization {
+        n_samples: big_n,
+        muscle_forces: vec![0.0; big_n * m],
+        activation: vec![0.0; big_n * m],
+        reserve_torque: vec![0.0; big_n * n],
+        joint_torque: vec![0.0; big_n * n],
+        objective: vec![0.0; big_n],
+        iterations: vec![0.0; big_n],
+        status: vec![0.0; big_n],
+    };
+    let out = Buffers::new()
+        .with(Output::MuscleForces, &mut r.muscle_forces)
+        .with(Output::Activation, &mut r.activation)
+        .with(Output::ReserveTorque, &mut r.reserve_torque)
+        .with(Output::JointTorque, &mut r.joint_torque)
+        .with(Output::Objective, &mut r.objective)
+        .with(Output::Iterations, &mut r.iterations)
+        .with(Output::Status, &mut r.status);
+    static_optimization_into(chain, inputs, settings, out)?;
+    Ok(r)
+}
+
+/// Per-worker scratch.
+struct Scratch {
+    tau: Vec<f64>,
+    arms: Vec<f64>,
+    qp: Qp,
+    work: Work,
+    lambda: Vec<f64>,
+}
+
+/// [`static_optimization`] into caller-provided buffers (any of the
+/// [`STATIC_OPTIMIZATION`] outputs; those not given are not written).
+pub fn static_optimization_into(
+    chain: &Chain,
+    inputs: &Inputs<'_>,
+    settings: &Settings<'_>,
+    out: Buffers<'_>,
+) -> Result<()> {
+    if inputs.muscle_forces.is_some() {
+        return Err(Error::UnusedInput {
+            argument: "muscle_forces",
+            algorithm: "static optimisation",
+            found: "muscle forces (they are what it estimates)".into(),
+        });
+    }
+    let big_n = inputs.validate(chain)?;
+    let pr = problem(chain, big_n, settings)?;
+    let dims = Dims::of(chain);
+    out.check(big_n, &dims, &STATIC_OPTIMIZATION, "static optimisation")?;
+    let (n, m) = (chain.n_links(), chain.n_muscles());
+    let nj = pr.joints.len();
+    let vars = m + if pr.reserves.is_some() { nj } else { 0 };
+    let scratch = || Scratch {
+        tau: vec![0.0; CHUNK * n],
+        arms: vec![0.0; CHUNK * n * m],
+        qp: Qp {
+            rows: nj,
+            vars,
+            muscles: m,
+            a: vec![0.0; nj * vars],
+            b: vec![0.0; nj],
+            weight: pr.weights.iter().copied().chain(std::iter::repeat_n(1.0, vars - m)).collect(),
+            scale: vec![0.0; vars],
+            exponent: pr.exponent,
+        },
+        work: Work::default(),
+        lambda: vec![0.0; nj],
+    };
+    crate::par::run(big_n, CHUNK, settings.parallelism, &dims, out, scratch, |sc, a, b, mut o| {
+        let mut first = Ok(());
+        let mut s0 = a;
+        while s0 < b {
+            // Each chunk starts cold, so that the results do not depend on how the batch is
+            // shared among threads.
+            sc.lambda.fill(0.0);
+            let s1 = (s0 + CHUNK).min(b);
+            let k = s1 - s0;
+            let window = inputs.window(chain, s0, s1);
+            let tau = &mut sc.tau[..k * n];
+            let one = Options { parallelism: Parallelism::Sequential, ..Default::default() };
+            inverse_dynamics_into(chain, &window, &one, Buffers::new().with(Output::JointTorque, tau))?;
+            let arms = &mut sc.arms[..k * n * m];
+            match pr.moment_arms {
+                Some(r) => arms.copy_from_slice(&r[s0 * n * m..s1 * n * m]),
+                None => {
+                    if let Err(e) = moment_arms_into(chain, window.theta, Parallelism::Sequential, arms) {
+                        // Coincident attachments: reported for the earliest sample.
+                        first = crate::error::earliest(first, Err(shift(e, s0)));
+                    }
+                }
+            }
+            for s in s0..s1 {
+                let l = s - s0;
+                let lo = s - a;
+                solve_sample(chain, &pr, sc, s, l, lo, &mut o);
+            }
+            s0 = s1;
+        }
+        first
+    })
+}
+
+/// The sample index of an error found in a window starting at `s0`, in the whole batch.
+fn shift(e: Error, s0: usize) -> Error {
+    match e {
+        Error::CoincidentAttachments { sample, muscle, name, distance, tolerance } => {
+            Error::CoincidentAttachments { sample: sample + s0, muscle, name, distance, tolerance }
+        }
+        e => e,
+    }
+}
+
+/// Build and solve sample `s` (row `l` of the scratch's window, row `lo` of `out`).
+fn solve_sample(
+    chain: &Chain,
+    pr: &Problem<'_>,
+    sc: &mut Scratch,
+    s: usize,
+    l: usize,
+    lo: usize,
+    out: &mut Buffers<'_>,
+) {
+    let (n, m) = (chain.n_links(), chain.n_muscles());
+    let Scratch { tau, arms, qp, work, lambda } = sc;
+    let (nj, v) = (qp.rows, qp.vars);
+    let tau = &tau[l * n..(l + 1) * n];
+    let arms = &arms[l * n * m..(l + 1) * n * m];
+    let mut finite = tau.iter().all(|x| x.is_finite());
+    for (i, &k) in pr.joints.iter().enumerate() {
+        qp.b[i] = tau[k - 1];
+        for mi in 0..m {
+            let x = arms[(k - 1) * m + mi];
+            finite &= x.is_finite();
+            qp.a[i * v + mi] = x;
+        }
+        if v > m {
+            for r in 0..nj {
+                qp.a[i * v + m + r] = if r == i { 1.0 } else { 0.0 };
+            }
+        }
+    }
+    for mi in 0..m {
+        qp.scale[mi] = match pr.max_forces {
+            MaxForces::PerSample(f) => f[s * m + mi],
+            _ => pr.model_max[mi],
+        };
+        finite &= qp.scale[mi].is_finite();
+    }
+    if let Some(rho) = pr.reserves {
+        for (i, &k) in pr.joints.iter().enumerate() {
+            qp.scale[m + i] = rho[k - 1];
+        }
+    }
+    let (status, iterations) = if finite {
+        let warm: Vec<f64> = lambda.clone();
+        let (st, it) = solve(qp, lambda, work);
+        if st != Status::Optimal {
+            // The next sample starts from the last good multipliers.
+            lambda.copy_from_slice(&warm);
+            if !lambda.iter().all(|x| x.is_finite()) {
+                lambda.fill(0.0);
+            }
+        }
+        (st, it)
+    } else {
+        (Status::NonFiniteInput, 0)
+    };
+    let ok = status == Status::Optimal;
+    let x = &work.x;
+    let nan = f64::NAN;
+    if let Some(b) = out.get_mut(Output::MuscleForces) {
+        for mi in 0..m {
+            b[lo * m + mi] = if ok { x[mi] } else { nan };
+        }
+    }
+    if let Some(b) = out.get_mut(Output::Activation) {
+        for mi in 0..m {
+            b[lo * m + mi] = if ok { x[mi] / qp.scale[mi] } else { nan };
+        }
+    }
+    if let Some(b) = out.get_mut(Output::ReserveTorque) {
+        let row = &mut b[lo * n..(lo + 1) * n];
+        row.fill(if ok { 0.0 } else { nan });
+        if ok && v > m {
+            for (i, &k) in pr.joints.iter().enumerate() {
+                row[k - 1] = x[m + i];
+            }
+        }
+    }
+    if let Some(b) = out.get_mut(Output::JointTorque) {
+        b[lo * n..(lo + 1) * n].copy_from_slice(tau);
+    }
+    if let Some(b) = out.get_mut(Output::Objective) {
+        b[lo] = if ok { (0..v).map(|i| qp.cost(i, x[i])).sum() } else { nan };
+    }
+    if let Some(b) = out.get_mut(Output::Iterations) {
+        b[lo] = iterations as f64;
+    }
+    if let Some(b) = out.get_mut(Output::Status) {
+        b[lo] = status as u8 as f64;
+    }
+}

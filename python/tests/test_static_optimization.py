@@ -1,0 +1,179 @@
+"""Static optimisation from Python against reference solvers that share nothing with it:
+quadprog's dual active-set QP (Goldfarb-Idnani) for p = 2, scipy's SLSQP for other exponents,
+on random problems including degenerate ones (muscles with identical moment arms, bounds
+active, a joint with one muscle, infeasible torques with and without reserves)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import quadprog  # type: ignore[import-untyped]
+from scipy.optimize import minimize  # type: ignore[import-untyped]
+
+import jointload as jl
+from _chains import build, random_samples, random_spec
+
+
+def problem(seed: int, n_muscles: int | None = None):
+    """A random chain whose muscles carry max forces, its motion scaled to torques the muscles
+    can mostly meet, and the joints its muscles span."""
+    rng = np.random.default_rng(8800 + seed)
+    spec = random_spec(rng, 1 + seed % 4, n_muscles=n_muscles if n_muscles is not None else int(rng.integers(1, 7)))
+    chain = build(spec, rng)
+    s = random_samples(rng, spec, 6)
+    s.theta_dot *= 0.2
+    s.theta_ddot *= 0.05
+    fmax = rng.uniform(200.0, 2000.0, len(spec.muscles))
+    joints = [k for k in range(1, spec.n + 1) if any(a < k <= b or b < k <= a for a, _, b, _ in spec.muscles)]
+    return chain, s, fmax, joints, rng
+
+
+def reference_qp(r: np.ndarray, tau: np.ndarray, fmax: np.ndarray, weights: np.ndarray, rho: np.ndarray | None):
+    """quadprog: min sum w (F/Fmax)^2 + sum (r/rho)^2 s.t. R F + r = tau, 0 <= F <= Fmax."""
+    m, j = len(fmax), len(tau)
+    k = j if rho is not None else 0
+    h = np.concatenate([2.0 * weights / fmax**2, 2.0 / rho**2 if rho is not None else np.zeros(0)])
+    g = np.diag(h)
+    eq = np.hstack([r, np.eye(j)[:, :k]])  # (J, V)
+    box = np.vstack([np.eye(m + k)[:m], -np.eye(m + k)[:m]])  # F >= 0, -F >= -Fmax
+    c = np.vstack([eq, box]).T
+    b = np.concatenate([tau, np.zeros(m), -fmax])
+    x = quadprog.solve_qp(g, np.zeros(m + k), c, b, meq=j)[0]
+    return x, 0.5 * float(x @ g @ x)
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_quadratic_cost_agrees_with_quadprog(seed: int) -> None:
+    chain, s, fmax, joints, rng = problem(seed)
+    if not joints:
+        pytest.skip("no joint is spanned")
+    m = len(fmax)
+    weights = rng.uniform(0.5, 2.0, m)
+    rho = rng.uniform(2.0, 30.0, chain.n_links) if seed % 2 else None
+    arms = chain.moment_arms(s.theta).copy()
+    if m >= 2 and seed % 3 == 0:
+        arms[..., -1] = arms[..., 0]  # two muscles with identical moment arms
+    if seed % 5 == 0:
+        fmax = fmax * 0.05  # bounds active
+    kw = dict(contact_forces=s.contact_forces, contact_moments=s.contact_moments, base_acceleration=s.base_acceleration)
+    so = chain.static_optimization(
+        s.theta, s.theta_dot, s.theta_ddot, max_forces=fmax, weights=weights, reserves=rho,
+        moment_arms=arms, joints=joints, **kw,
+    )
+    tau = chain.inverse_dynamics(s.theta, s.theta_dot, s.theta_ddot, **kw).joint_torque
+    np.testing.assert_array_equal(so.joint_torque, tau)
+    rows = [k - 1 for k in joints]
+    for i in range(len(s.theta)):
+        try:
+            x, cost = reference_qp(arms[i][rows], tau[i][rows], fmax, weights, rho[rows] if rho is not None else None)
+        except ValueError as e:
+            assert "inconsistent" in str(e)
+            assert rho is None and so.status[i] == "infeasible", (seed, i, so.status[i])
+            assert np.isnan(so.muscle_forces[i]).all() and np.isnan(so.objective[i])
+            continue
+        assert so.status[i] == "optimal", (seed, i, so.status[i])
+        assert so.objective[i] == pytest.approx(cost, rel=1e-9, abs=1e-15)
+        np.testing.assert_allclose(so.muscle_forces[i], x[:m], rtol=0, atol=1e-7 * fmax.max())
+        assert (so.muscle_forces[i] >= 0).all() and (so.muscle_forces[i] <= fmax).all()
+        np.testing.assert_allclose(so.activation[i], so.muscle_forces[i] / fmax, rtol=1e-15)
+        residual = arms[i][rows] @ so.muscle_forces[i] + so.reserve_torque[i][rows] - tau[i][rows]
+        assert np.abs(residual).max() <= 1e-9, residual
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("p", [1.5, 3.0])
+def test_other_exponents_agree_with_scipy(seed: int, p: float) -> None:
+    chain, s, fmax, joints, rng = problem(seed, n_muscles=4)
+    if not joints:
+        pytest.skip("no joint is spanned")
+    so = chain.static_optimization(s.theta, s.theta_dot, s.theta_ddot, max_forces=fmax, exponent=p, joints=joints)
+    arms = chain.moment_arms(s.theta)
+    rows = [k - 1 for k in joints]
+    for i in range(len(s.theta)):
+        if so.status[i] != "optimal":
+            assert so.status[i] == "infeasible"
+            continue
+        r, tau = arms[i][rows], so.joint_torque[i][rows]
+
+        # In activations a = F / F_max, the cost scaled to order 1 (a positive constant does
+        # not move the optimum), so that SLSQP's tolerances mean something.
+        unit = max(float(so.objective[i]), 1e-300)
+        ra = r * fmax
+
+        def cost(a: np.ndarray) -> float:
+            return float(np.sum(np.clip(a, 0, None) ** p)) / unit
+
+        def grad(a: np.ndarray) -> np.ndarray:
+            return p * np.clip(a, 0, None) ** (p - 1) / unit
+
+        best = None
+        for start in (so.activation[i] * 0.9 + 0.05, np.full(len(fmax), 0.5), so.activation[i]):
+            out = minimize(
+                cost, start, jac=grad, method="SLSQP", bounds=[(0.0, 1.0)] * len(fmax),
+                constraints=[{"type": "eq", "fun": lambda a: ra @ a - tau, "jac": lambda a: ra}],
+                options={"ftol": 1e-13, "maxiter": 1000},
+            )
+            # SLSQP may stop on "positive directional derivative" at its precision: any
+            # feasible end point is an upper bound of the optimum.
+            if np.abs(ra @ out.x - tau).max() < 1e-6 and (out.x >= -1e-12).all() and (out.x <= 1 + 1e-12).all() and (best is None or out.fun < best.fun):
+                best = out
+        assert best is not None
+        # jointload's estimate is as good as SLSQP's (whose equality holds only to about 1e-7,
+        # which lets its cost dip by about as much), and the two agree.
+        assert so.objective[i] <= best.fun * unit * (1 + 1e-7)
+        assert so.objective[i] == pytest.approx(best.fun * unit, rel=1e-6)
+        assert np.abs(r @ so.muscle_forces[i] - tau).max() <= 1e-9
+
+
+def test_one_muscle_joint_reserves_statuses_and_nan() -> None:
+    chain = jl.Chain(
+        links=[jl.Link("l", length=0.3, mass=1.0, com=(0.1, 0.0), inertia=0.01)],
+        muscles=[jl.Muscle("m", origin=("base", (0.0, 0.05)), insertion=("l", (0.05, 0.0)), max_force=100.0)],
+        gravity=(0.0, 0.0),
+    )
+    theta = np.zeros((3, 1))
+    thdd = np.array([[500.0], [50.0], [np.nan]])  # 10 N m (beyond 0.05 m x 100 N), 1 N m, NaN
+    arms = np.full((3, 1, 1), 0.05)
+    so = chain.static_optimization(theta, np.zeros_like(theta), thdd, moment_arms=arms)
+    assert list(so.status) == ["infeasible", "optimal", "non_finite_input"]
+    assert so.muscle_forces[1, 0] == pytest.approx(20.0, rel=1e-12)
+    assert np.isnan(so.muscle_forces[[0, 2]]).all()
+    assert so.iterations.dtype == np.int64 and so.status.dtype.kind == "U"
+    with_reserve = chain.static_optimization(theta[:1], np.zeros((1, 1)), thdd[:1], moment_arms=arms[:1], reserves=1.0)
+    assert with_reserve.status[0] == "optimal"
+    assert with_reserve.muscle_forces[0, 0] == pytest.approx(100.0, rel=1e-12)
+    assert with_reserve.reserve_torque[0, 0] == pytest.approx(5.0, rel=1e-10)
+    assert jl.STATUS == ("optimal", "infeasible", "max_iterations", "non_finite_input")
+
+
+def test_errors_name_the_argument() -> None:
+    chain, s, fmax, joints, _ = problem(1)
+    with pytest.raises(jl.InputError, match="max_forces: expected the muscles' maximum forces"):
+        chain.static_optimization(s.theta, s.theta_dot, s.theta_ddot)
+    with pytest.raises(jl.ShapeError, match="^max_forces: "):
+        chain.static_optimization(s.theta, s.theta_dot, s.theta_ddot, max_forces=fmax[:-1] if len(fmax) > 1 else [1.0, 2.0])
+    with pytest.raises(jl.InputError, match="exponent: expected a finite number > 1"):
+        chain.static_optimization(s.theta, s.theta_dot, s.theta_ddot, max_forces=fmax, exponent=1.0)
+    with pytest.raises(jl.ModelError, match="max_force"):
+        jl.Muscle("m", ("base", (0, 0)), (1, (0.1, 0)), max_force=-1.0)
+    lonely = jl.Chain(
+        links=[jl.Link("a", 0.3, 1.0, (0.1, 0.0), 0.01), jl.Link("b", 0.3, 1.0, (0.1, 0.0), 0.01)],
+        muscles=[jl.Muscle("m", ("base", (0.0, 0.05)), ("a", (0.05, 0.0)), max_force=300.0)],
+    )
+    z = np.zeros((1, 2))
+    with pytest.raises(jl.ModelError, match=r'joint 2 \("b"\) is spanned by no muscle'):
+        lonely.static_optimization(z, z, z)
+    assert lonely.static_optimization(z, z, z, joints=[1]).status[0] == "optimal"
+    # max_force survives JSON and pickling.
+    again = jl.Chain.from_json(lonely.to_json())
+    assert again.muscles[0].max_force == 300.0 and again == lonely
+
+
+def test_given_moment_arms_reproduce_the_geometric_ones() -> None:
+    chain, s, fmax, joints, _ = problem(3)
+    a = chain.static_optimization(s.theta, s.theta_dot, s.theta_ddot, max_forces=fmax, reserves=10.0)
+    b = chain.static_optimization(
+        s.theta, s.theta_dot, s.theta_ddot, max_forces=fmax, reserves=10.0, moment_arms=chain.moment_arms(s.theta)
+    )
+    np.testing.assert_array_equal(a.muscle_forces, b.muscle_forces)
+    np.testing.assert_array_equal(a.reserve_torque, b.reserve_torque)

@@ -1,0 +1,357 @@
+//! Static optimisation against oracles that do not share its solver: for p = 2 an exhaustive
+//! active-set enumeration (every muscle at its lower bound, free, or at its upper bound; the
+//! equality-constrained QP of the free ones solved with nalgebra; the KKT signs checked), the
+//! closed form of one joint with no bound active, the KKT conditions with multipliers
+//! recovered from the free muscles for other exponents, and the geometric moment arms given
+//! back as data.
+
+#![allow(clippy::needless_range_loop)]
+
+use jointload::dynamics::moment_arms;
+use jointload::optimisation::{static_optimization, MaxForces, Settings, Status};
+use jointload::{Chain, ChainSpec, Error, Inputs, Link, Muscle, Parallelism};
+use jointload_suite::{arb_case, Case};
+use nalgebra::{DMatrix, DVector};
+use proptest::prelude::*;
+
+/// One sample's problem as plain matrices: A (J × V), b, per variable (weight, scale, upper
+/// bound or ∞).
+struct Plain {
+    a: DMatrix<f64>,
+    b: DVector<f64>,
+    h: Vec<f64>,
+    upper: Vec<f64>,
+    muscles: usize,
+}
+
+/// The p = 2 optimum by enumeration of the active sets; None if no assignment satisfies the
+/// KKT conditions (infeasible).
+fn enumerate(p: &Plain) -> Option<DVector<f64>> {
+    let (j, v) = (p.a.nrows(), p.a.ncols());
+    let m = p.muscles;
+    let mut best: Option<(f64, DVector<f64>)> = None;
+    for code in 0..3usize.pow(m as u32) {
+        // 0: at 0, 1: free, 2: at the upper bound; reserves are always free.
+        let state: Vec<usize> = (0..v).map(|i| if i < m { code / 3usize.pow(i as u32) % 3 } else { 1 }).collect();
+        let mut x = DVector::zeros(v);
+        for i in 0..m {
+            if state[i] == 2 {
+                x[i] = p.upper[i];
+            }
+        }
+        let free: Vec<usize> = (0..v).filter(|&i| state[i] == 1).collect();
+        let rhs = &p.b - &p.a * &x;
+        // x_F = H_F⁻¹ A_Fᵀ λ with (A_F H_F⁻¹ A_Fᵀ) λ = rhs.
+        let af = DMatrix::from_fn(j, free.len(), |r, c| p.a[(r, free[c])]);
+        let hinv = DMatrix::from_diagonal(&DVector::from_iterator(free.len(), free.iter().map(|&i| 1.0 / p.h[i])));
+        let k = &af * &hinv * af.transpose();
+        let Ok(lambda) = k.clone().pseudo_inverse(1e-12 * k.norm().max(1e-300)) else { continue };
+        let lambda = lambda * &rhs;
+        let xf = &hinv * af.transpose() * &lambda;
+        for (c, &i) in free.iter().enumerate() {
+            x[i] = xf[c];
+        }
+        let scale = 1.0 + p.b.amax();
+        if (&p.a * &x - &p.b).amax() > 1e-9 * scale {
+            continue;
+        }
+        let s = p.a.transpose() * &lambda;
+        let tol = 1e-9 * (1.0 + s.amax());
+        let ok = (0..m).all(|i| match state[i] {
+            0 => s[i] <= tol,
+            2 => s[i] >= p.h[i] * p.upper[i] - tol,
+            _ => x[i] >= -1e-12 * p.upper[i] && x[i] <= p.upper[i] * (1.0 + 1e-12),
+        });
+        if ok {
+            let cost: f64 = (0..v).map(|i| 0.5 * p.h[i] * x[i] * x[i]).sum();
+            if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+                best = Some((cost, x));
+            }
+        }
+    }
+    best.map(|(_, x)| x)
+}
+
+fn seq() -> Parallelism {
+    Parallelism::Sequential
+}
+
+/// The muscle set of a case with upper bounds, and the joints its muscles span.
+fn setup(case: &Case, seed: u64) -> (Vec<f64>, Vec<usize>) {
+    let ch = &case.chain;
+    let fmax: Vec<f64> = (0..ch.n_muscles()).map(|i| 200.0 + ((i as u64 * 7919 + seed) % 1800) as f64).collect();
+    let joints: Vec<usize> = (1..=ch.n_links()).filter(|&k| ch.muscles().iter().any(|m| m.spans(k))).collect();
+    (fmax, joints)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// p = 2: every sample's status and estimate are those of the exhaustive active-set
+    /// enumeration (optimal where it finds the optimum, infeasible where nothing satisfies the
+    /// KKT conditions), with and without reserves, including degenerate sets (muscles with
+    /// the same moment arms, bounds active).
+    #[test]
+    fn quadratic_cost_is_the_enumerated_optimum(case in arb_case(4, 3), seed in 0u64..1000, with_reserves in any::<bool>()) {
+        let ch = &case.chain;
+        let (n, m) = (ch.n_links(), ch.n_muscles());
+        prop_assume!((1..=6).contains(&m));
+        let (fmax, joints) = setup(&case, seed);
+        prop_assume!(!joints.is_empty());
+        // Torques of a size the muscles can mostly meet: scale the motion down.
+        let thdd: Vec<f64> = case.theta_ddot.iter().map(|x| x * 0.05).collect();
+        let thd: Vec<f64> = case.theta_dot.iter().map(|x| x * 0.2).collect();
+        let inputs = Inputs::new(&case.theta, &thd, &thdd);
+        let reserves = vec![5.0 + (seed % 20) as f64; n];
+        // Degenerate on purpose: the last muscle's moment arms are the first one's.
+        let mut arms = moment_arms(ch, &case.theta, seq()).unwrap();
+        if m >= 2 && seed % 3 == 0 {
+            for s in 0..case.n_samples {
+                for k in 0..n {
+                    arms[(s * n + k) * m + m - 1] = arms[(s * n + k) * m];
+                }
+            }
+        }
+        let settings = Settings {
+            max_forces: MaxForces::PerMuscle(&fmax),
+            reserves: with_reserves.then_some(reserves.as_slice()),
+            moment_arms: Some(&arms),
+            joints: Some(&joints),
+            parallelism: seq(),
+            ..Default::default()
+        };
+        let so = static_optimization(ch, &inputs, &settings).unwrap();
+        for s in 0..case.n_samples {
+            let nj = joints.len();
+            let v = m + if with_reserves { nj } else { 0 };
+            let a = DMatrix::from_fn(nj, v, |r, c| {
+                if c < m { arms[(s * n + joints[r] - 1) * m + c] } else if c - m == r { 1.0 } else { 0.0 }
+            });
+            let b = DVector::from_iterator(nj, joints.iter().map(|&k| so.joint_torque[s * n + k - 1]));
+            let h: Vec<f64> = (0..v).map(|i| if i < m { 2.0 / (fmax[i] * fmax[i]) } else { 2.0 / (reserves[0] * reserves[0]) }).collect();
+            let upper: Vec<f64> = (0..v).map(|i| if i < m { fmax[i] } else { f64::INFINITY }).collect();
+            let plain = Plain { a, b, h, upper, muscles: m };
+            let status = so.status[s];
+            match enumerate(&plain) {
+                Some(x) => {
+                    prop_assert_eq!(status, Status::Optimal as u8 as f64, "sample {}: not optimal", s);
+                    for i in 0..m {
+                        let got = so.muscle_forces[s * m + i];
+                        prop_assert!((got - x[i]).abs() <= 1e-8 * fmax[i], "F_{} = {} vs {}", i, got, x[i]);
+                        prop_assert!((0.0..=fmax[i]).contains(&got));
+                    }
+                    let want: f64 = (0..v).map(|i| 0.5 * plain.h[i] * x[i] * x[i]).sum();
+                    prop_assert!((so.objective[s] - want).abs() <= 1e-9 * want.max(1e-12), "objective {} vs {}", so.objective[s], want);
+                    // The equality residual, N·m.
+                    for (r, &k) in joints.iter().enumerate() {
+                        let f: f64 = (0..m).map(|i| plain.a[(r, i)] * so.muscle_forces[s * m + i]).sum();
+                        let res = f + so.reserve_torque[s * n + k - 1] - so.joint_torque[s * n + k - 1];
+                        prop_assert!(res.abs() <= 1e-9, "residual {} at joint {}", res, k);
+                    }
+                }
+                None => {
+                    prop_assert!(!with_reserves);
+                    prop_assert_eq!(status, Status::Infeasible as u8 as f64, "sample {}", s);
+                    prop_assert!(so.muscle_forces[s * m..(s + 1) * m].iter().all(|x| x.is_nan()));
+                }
+            }
+        }
+    }
+
+    /// Other exponents: at every optimal sample the equality holds, the bounds hold, and the
+    /// multipliers recovered from the free muscles satisfy stationarity for every free muscle
+    /// and the sign conditions at the bounds.
+    #[test]
+    fn other_exponents_satisfy_the_kkt_conditions(case in arb_case(4, 2), seed in 0u64..1000, p in 1.2f64..4.0) {
+        let ch = &case.chain;
+        let (n, m) = (ch.n_links(), ch.n_muscles());
+        prop_assume!(m >= 1);
+        let (fmax, joints) = setup(&case, seed);
+        prop_assume!(!joints.is_empty());
+        let thdd: Vec<f64> = case.theta_ddot.iter().map(|x| x * 0.05).collect();
+        let thd: Vec<f64> = case.theta_dot.iter().map(|x| x * 0.2).collect();
+        let inputs = Inputs::new(&case.theta, &thd, &thdd);
+        let weights: Vec<f64> = (0..m).map(|i| 0.5 + (i % 3) as f64).collect();
+        let settings = Settings {
+            exponent: p,
+            weights: Some(&weights),
+            max_forces: MaxForces::PerMuscle(&fmax),
+            joints: Some(&joints),
+            parallelism: seq(),
+            ..Default::default()
+        };
+        let so = static_optimization(ch, &inputs, &settings).unwrap();
+        let arms = moment_arms(ch, &case.theta, seq()).unwrap();
+        for s in 0..case.n_samples {
+            if so.status[s] != Status::Optimal as u8 as f64 {
+                prop_assert!(so.status[s] != Status::MaxIterations as u8 as f64, "p = {}: max iterations", p);
+                continue;
+            }
+            let f = &so.muscle_forces[s * m..(s + 1) * m];
+            for (r, &k) in joints.iter().enumerate() {
+                let _ = r;
+                let t: f64 = (0..m).map(|i| arms[(s * n + k - 1) * m + i] * f[i]).sum();
+                prop_assert!((t - so.joint_torque[s * n + k - 1]).abs() <= 1e-9, "residual at joint {}", k);
+            }
+            let grad = |i: usize| weights[i] * p * f[i].powf(p - 1.0) / fmax[i].powf(p);
+            let free: Vec<usize> = (0..m).filter(|&i| f[i] > 1e-9 * fmax[i] && f[i] < fmax[i] * (1.0 - 1e-9)).collect();
+            let af = DMatrix::from_fn(free.len(), joints.len(), |c, r| arms[(s * n + joints[r] - 1) * m + free[c]]);
+            if free.is_empty() || af.clone().svd(false, false).singular_values.min() < 1e-6 {
+                continue; // the multipliers are not determined by the free muscles
+            }
+            let g = DVector::from_iterator(free.len(), free.iter().map(|&i| grad(i)));
+            let lambda = af.clone().svd(true, true).solve(&g, 1e-14).unwrap();
+            let tol = 1e-7 * (1.0 + g.amax());
+            prop_assert!((&af * &lambda - &g).amax() <= tol, "stationarity: {}", (&af * &lambda - &g).amax());
+            for i in 0..m {
+                let si: f64 = (0..joints.len()).map(|r| arms[(s * n + joints[r] - 1) * m + i] * lambda[r]).sum();
+                if f[i] <= 1e-9 * fmax[i] {
+                    prop_assert!(si <= tol, "muscle {} at 0 with s = {}", i, si);
+                } else if f[i] >= fmax[i] * (1.0 - 1e-9) {
+                    prop_assert!(si >= grad(i) - tol, "muscle {} at F_max with s = {} < {}", i, si, grad(i));
+                }
+            }
+        }
+    }
+}
+
+/// One joint, no bound active, p = 2: F_m = τ r_m F_max,m² / Σ_j r_j² F_max,j² (stationarity
+/// 2 F_m / F_max,m² = λ r_m and the torque balance Σ r_m F_m = τ, solved for λ).
+#[test]
+fn one_joint_closed_form() {
+    let chain = Chain::new(ChainSpec {
+        links: vec![Link::new("forearm", 0.3, 1.5, [0.13, 0.0], 0.01)],
+        muscles: vec![
+            Muscle::new("a", ("base", [0.0, 0.03]), ("forearm", [0.05, 0.01])).with_max_force(800.0),
+            Muscle::new("b", ("base", [0.02, 0.04]), ("forearm", [0.08, 0.01])).with_max_force(400.0),
+            Muscle::new("c", ("base", [-0.01, 0.02]), ("forearm", [0.03, 0.02])).with_max_force(1200.0),
+        ],
+        gravity: [0.0, -9.81],
+        ..Default::default()
+    })
+    .unwrap();
+    let theta = [0.4, -0.3, 0.9];
+    let zero = [0.0; 3];
+    let so = static_optimization(&chain, &Inputs::new(&theta, &zero, &zero), &Settings::default()).unwrap();
+    let r = moment_arms(&chain, &theta, Parallelism::Sequential).unwrap();
+    let fmax = [800.0, 400.0, 1200.0];
+    for s in 0..3 {
+        let tau = so.joint_torque[s];
+        let den: f64 = (0..3).map(|m| r[s * 3 + m].powi(2) * fmax[m] * fmax[m]).sum();
+        for m in 0..3 {
+            let want = tau * r[s * 3 + m] * fmax[m] * fmax[m] / den;
+            assert!(want > 0.0 && want < fmax[m], "the closed form needs no bound active: {want}");
+            let got = so.muscle_forces[s * 3 + m];
+            assert!((got - want).abs() <= 1e-10 * want, "sample {s}, muscle {m}: {got} vs {want}");
+            assert!((so.activation[s * 3 + m] - want / fmax[m]).abs() <= 1e-12);
+        }
+        assert_eq!(so.status[s], 0.0);
+        // Stopped at the exact optimum: one Newton step from a cold start.
+        assert!(so.iterations[s] <= 2.0, "{}", so.iterations[s]);
+    }
+}
+
+/// A joint the muscles cannot balance: infeasible without reserves (NaN forces, the other
+/// samples solved), and with a reserve the muscle saturates and the reserve carries the
+/// excess: min (F/100)² + r² s.t. 0.05 F + r = 10 gives F = 192 unbounded, so F = 100 and
+/// r = 5.
+#[test]
+fn infeasible_without_reserves_and_the_reserve_carries_the_excess() {
+    let chain = Chain::new(ChainSpec {
+        links: vec![Link::new("l", 0.3, 1.0, [0.1, 0.0], 0.01)],
+        muscles: vec![Muscle::new("m", ("base", [0.0, 0.05]), ("l", [0.05, 0.0])).with_max_force(100.0)],
+        gravity: [0.0, 0.0],
+        ..Default::default()
+    })
+    .unwrap();
+    // I_J = I + m l_C² = 0.02 kg m²: θ̈ = 500 needs 10 N m; θ̈ = 50 needs 1 N m.
+    let theta = [0.0, 0.0];
+    let thdd = [500.0, 50.0];
+    let zero = [0.0; 2];
+    let arms = [0.05, 0.05];
+    let inputs = Inputs::new(&theta, &zero, &thdd);
+    let base = Settings { moment_arms: Some(&arms), ..Default::default() };
+    let so = static_optimization(&chain, &inputs, &base).unwrap();
+    assert_eq!(so.status, vec![Status::Infeasible as u8 as f64, 0.0]);
+    assert!(so.muscle_forces[0].is_nan() && so.objective[0].is_nan());
+    assert!((so.muscle_forces[1] - 20.0).abs() < 1e-10);
+    let reserves = [1.0];
+    let so = static_optimization(&chain, &inputs, &Settings { reserves: Some(&reserves), ..base }).unwrap();
+    assert_eq!(so.status, vec![0.0, 0.0]);
+    assert!((so.joint_torque[0] - 10.0).abs() < 1e-12);
+    assert!((so.muscle_forces[0] - 100.0).abs() < 1e-12, "{}", so.muscle_forces[0]);
+    assert!((so.reserve_torque[0] - 5.0).abs() < 1e-10, "{}", so.reserve_torque[0]);
+    assert!((so.objective[0] - (1.0 + 25.0)).abs() < 1e-9);
+}
+
+/// The geometric moment arms given as data give the same estimates, bit for bit; a NaN
+/// sample is flagged and leaves the others alone; threads change nothing.
+#[test]
+fn given_moment_arms_nan_samples_and_threads() {
+    let case = jointload_suite::seeded_case(4, 700, true, 5);
+    let ch = &case.chain;
+    let m = ch.n_muscles();
+    let fmax: Vec<f64> = (0..m).map(|i| 1500.0 + 100.0 * i as f64).collect();
+    let reserves = vec![20.0; ch.n_links()];
+    let thdd: Vec<f64> = case.theta_ddot.iter().map(|x| x * 0.1).collect();
+    let mut theta = case.theta.clone();
+    theta[5 * 4 + 2] = f64::NAN;
+    let inputs = Inputs::new(&theta, &case.theta_dot, &thdd).contact_forces(&case.contact_forces);
+    let settings = Settings {
+        max_forces: MaxForces::PerMuscle(&fmax),
+        reserves: Some(&reserves),
+        parallelism: Parallelism::Sequential,
+        ..Default::default()
+    };
+    let so = static_optimization(ch, &inputs, &settings).unwrap();
+    let arms = moment_arms(ch, &theta, Parallelism::Sequential).unwrap();
+    let given = static_optimization(ch, &inputs, &Settings { moment_arms: Some(&arms), ..settings }).unwrap();
+    assert_eq!(
+        so.muscle_forces.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        given.muscle_forces.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+    );
+    assert_eq!(so.status[5], Status::NonFiniteInput as u8 as f64);
+    assert!(so.muscle_forces[5 * m..6 * m].iter().all(|x| x.is_nan()));
+    assert!(so.status.iter().enumerate().all(|(s, &x)| s == 5 || x == 0.0));
+    let two = static_optimization(ch, &inputs, &Settings { parallelism: Parallelism::Threads(2), ..settings }).unwrap();
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&so.muscle_forces), bits(&two.muscle_forces), "threads");
+    assert_eq!(bits(&so.iterations), bits(&two.iterations), "threads");
+}
+
+#[test]
+fn bad_settings_are_typed_errors() {
+    let chain = Chain::new(ChainSpec {
+        links: vec![Link::new("a", 0.3, 1.0, [0.1, 0.0], 0.01), Link::new("b", 0.3, 1.0, [0.1, 0.0], 0.01)],
+        muscles: vec![Muscle::new("m", ("base", [0.0, 0.05]), ("a", [0.05, 0.0]))],
+        ..Default::default()
+    })
+    .unwrap();
+    let z = [0.0; 2];
+    let inputs = Inputs::new(&z, &z, &z);
+    let e = static_optimization(&chain, &inputs, &Settings::default()).unwrap_err();
+    assert!(e.to_string().starts_with("max_forces: expected the muscles' maximum forces"), "{e}");
+    let f = [300.0];
+    let s = Settings { max_forces: MaxForces::PerMuscle(&f), ..Default::default() };
+    let e = static_optimization(&chain, &inputs, &s).unwrap_err();
+    assert!(matches!(e, Error::UnactuatedJoint { joint: 2, .. }), "{e}");
+    let only = [1];
+    let ok = static_optimization(&chain, &inputs, &Settings { joints: Some(&only), ..s }).unwrap();
+    assert_eq!(ok.status, vec![0.0]);
+    let e = static_optimization(&chain, &inputs, &Settings { exponent: 1.0, ..s }).unwrap_err();
+    assert!(e.to_string().starts_with("exponent: expected a finite number > 1"), "{e}");
+    let bad = [-3.0];
+    let e =
+        static_optimization(&chain, &inputs, &Settings { max_forces: MaxForces::PerMuscle(&bad), ..s }).unwrap_err();
+    assert!(e.to_string().contains("max_forces: expected finite values > 0"), "{e}");
+    let t = [1.0];
+    let e = static_optimization(&chain, &inputs.muscle_forces(&t), &s).unwrap_err();
+    assert!(matches!(e, Error::UnusedInput { argument: "muscle_forces", .. }), "{e}");
+    let e = Chain::new(ChainSpec {
+        links: vec![Link::new("a", 0.3, 1.0, [0.1, 0.0], 0.01)],
+        muscles: vec![Muscle::new("m", ("base", [0.0, 0.05]), ("a", [0.05, 0.0])).with_max_force(0.0)],
+        ..Default::default()
+    })
+    .unwrap_err();
+    assert_eq!(e.to_string(), "muscles[0].max_force: expected a value > 0 N, found 0");
+}
