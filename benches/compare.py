@@ -568,6 +568,10 @@ def parse_args() -> argparse.Namespace:
     ap.add_argument("--dynamics-only", action="store_true",
                     help="run only the mass-matrix and forward-dynamics section")
     ap.add_argument("--no-dynamics", action="store_true", help="leave out the mass-matrix and forward-dynamics section")
+    ap.add_argument("--static-optimization-only", action="store_true",
+                    help="only static optimisation: jointload (1 and 2 threads) against quadprog one sample at a time")
+    ap.add_argument("--so-samples", type=int, default=100_000, help="samples of the static-optimisation timing")
+    ap.add_argument("--so-loop-samples", type=int, default=2000, help="samples solved one by one with quadprog")
     ap.add_argument("--dyn-n", type=int, nargs="+", default=None,
                     help=f"numbers of links of the dynamics section (default {' '.join(map(str, DYN_NS))}; "
                          f"--quick {' '.join(map(str, QUICK_DYN_NS))})")
@@ -930,6 +934,83 @@ def dynamics_section(args, jl, pin, aff: Affinity, machine: list[str], notes: li
         print(f"wrote {args.out / 'dynamics.png'}")
 
 
+# --------------------------------------------------------------------------------------
+# Static optimisation
+# --------------------------------------------------------------------------------------
+
+
+def so_chain(jl, joints: int):
+    """A chain of `joints` links with three muscles per joint (an anterior and a posterior one
+    spanning it alone, and one spanning it and the next): 3 x 9 for joints = 3, 9 x 27 for 9."""
+    links = [jl.Link(f"l{i + 1}", 0.4, 4.0 - 0.3 * i, (0.18, 0.01), 0.05) for i in range(joints)]
+    muscles = []
+    for k in range(1, joints + 1):
+        muscles.append(jl.Muscle(f"a{k}", (k - 1, (0.25 if k > 1 else 0.0, 0.04)), (k, (0.06, 0.035)), max_force=3000.0))
+        muscles.append(jl.Muscle(f"p{k}", (k - 1, (0.2 if k > 1 else 0.0, -0.05)), (k, (0.05, -0.03)), max_force=2500.0))
+        d = min(k + 1, joints)
+        if d == k:
+            muscles.append(jl.Muscle(f"b{k}", (k - 2 if k > 1 else 0, (0.3, 0.03)), (k, (0.04, 0.03)), max_force=1500.0))
+        else:
+            muscles.append(jl.Muscle(f"b{k}", (k - 1, (0.15 if k > 1 else 0.0, -0.04)), (d, (0.05, -0.025)), max_force=1500.0))
+    return jl.Chain(links=links, muscles=muscles, gravity=(0.0, -9.81))
+
+
+def so_trajectory(joints: int, samples: int):
+    """A smooth motion: every link swings about hanging down, 1 s per cycle, over 10 s."""
+    t = np.linspace(0.0, 10.0, samples)[:, None]
+    phase = np.arange(joints)[None, :] * 0.7
+    w = 2.0 * np.pi
+    amp = 0.25
+    theta = -np.pi / 2 + amp * np.sin(w * t + phase)
+    return theta, amp * w * np.cos(w * t + phase), -amp * w * w * np.sin(w * t + phase)
+
+
+def static_optimization_section(args, jl, aff: Affinity) -> None:
+    import quadprog  # type: ignore[import-untyped]
+
+    print("\n## Static optimisation (p = 2), ns per sample\n")
+    print("| chain | jointload, 1 thread | jointload, 2 threads | 2 threads / 1 | quadprog, one by one | quadprog / jointload | iterations (mean) | optimal |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for joints in (3, 9):
+        chain = so_chain(jl, joints)
+        th, thd, thdd = so_trajectory(joints, args.so_samples)
+        reserves = 200.0  # reserves keep every sample feasible
+        best = {}
+        for threads in (1, 2):
+            (aff.single if threads == 1 else aff.all)()
+            times = []
+            for _ in range(args.repeats):
+                t0 = time.perf_counter()
+                so = chain.static_optimization(th, thd, thdd, reserves=reserves, threads=threads)
+                times.append(time.perf_counter() - t0)
+            best[threads] = min(times) / args.so_samples * 1e9
+        aff.all()
+        # quadprog on the first samples, one QP per sample, with jointload's R and tau (not timed).
+        k = min(args.so_loop_samples, args.so_samples)
+        arms = chain.moment_arms(th[:k])
+        tau = so.joint_torque[:k]
+        m, n = chain.n_muscles, chain.n_links
+        fmax = np.array([mu.max_force for mu in chain.muscles])
+        g = np.diag(np.concatenate([2.0 / fmax**2, np.full(n, 2.0 / reserves**2)]))
+        box = np.vstack([np.eye(m + n)[:m], -np.eye(m + n)[:m]])
+        a0 = np.zeros(m + n)
+        aff.single()
+        t0 = time.perf_counter()
+        xs = []
+        for i in range(k):
+            c = np.vstack([np.hstack([arms[i], np.eye(n)]), box]).T
+            b = np.concatenate([tau[i], np.zeros(m), -fmax])
+            xs.append(quadprog.solve_qp(g, a0, c, b, meq=n)[0])
+        qp = (time.perf_counter() - t0) / k * 1e9
+        aff.all()
+        err = float(np.max(np.abs(np.array(xs)[:, :m] - so.muscle_forces[:k])))
+        ok = float(np.mean(so.status == "optimal"))
+        print(f"| {joints} joints × {3 * joints} muscles | {fmt_ns(best[1])} | {fmt_ns(best[2])} | {best[1] / best[2]:.2f}× "
+              f"| {fmt_ns(qp)} | {qp / best[1]:.0f}× | {so.iterations.mean():.2f} | {ok:.0%} |")
+        print(f"  (N = {args.so_samples}; quadprog on the first {k} samples; largest force difference {err:.2e} N)")
+        sys.stdout.flush()
+
+
 def main() -> None:
     args = parse_args()
     cmdline = "python " + " ".join([os.path.relpath(__file__, Path.cwd())] + sys.argv[1:])
@@ -983,6 +1064,9 @@ def main() -> None:
         print("NOTE:", m)
     sys.stdout.flush()
 
+    if args.static_optimization_only:
+        static_optimization_section(args, jl, aff)
+        return
     have_dynamics = hasattr(jl.Chain, "forward_dynamics") and hasattr(jl.Chain, "mass_matrix")
     if args.dynamics_only:
         if not have_dynamics:

@@ -258,8 +258,10 @@ pub struct Qp {
     pub vars: usize,
     /// Muscles M (the first M variables).
     pub muscles: usize,
-    /// J × V.
+    /// J × V, row-major.
     pub a: Vec<f64>,
+    /// A transposed (V × J): each variable's column, contiguous. Filled by [`solve`].
+    pub at: Vec<f64>,
     /// J right-hand sides (the joint torques).
     pub b: Vec<f64>,
     /// Per variable: the weight w (muscles) and the scale F_max (muscles) or ρ (reserves).
@@ -281,34 +283,35 @@ pub struct Work {
     step: Vec<f64>,
     trial: Vec<f64>,
     pre: Vec<f64>,
+    gt: Vec<f64>,
+    curv: Vec<f64>,
 }
 
 impl Qp {
     /// The minimiser of variable i's Lagrangian term c_i(x) − s x over its bounds, and its
     /// derivative in s (0 at a bound).
     #[inline]
-    fn var(&self, i: usize, s: f64) -> (f64, f64) {
-        let scale = self.scale[i];
+    fn var(&self, i: usize, s: f64, curv: f64) -> (f64, f64) {
         if i >= self.muscles {
             // (r / ρ)²: r = s ρ² / 2, unbounded.
-            let d = 0.5 * scale * scale;
-            return (s * d, d);
+            return (s * curv, curv);
         }
-        let (w, p) = (self.weight[i], self.exponent);
         if s <= 0.0 {
             // At the kink s = 0 the muscle is about to leave its lower bound: its derivative
             // there is taken as the p = 2 curvature, so that a cold start (λ = 0) moves.
-            return (0.0, if s == 0.0 { self.reference(i) } else { 0.0 });
+            return (0.0, if s == 0.0 { curv } else { 0.0 });
         }
-        // w p x^{p−1} / F^p = s.
-        let x =
-            if p == 2.0 { s * scale * scale / (2.0 * w) } else { scale * (s * scale / (w * p)).powf(1.0 / (p - 1.0)) };
+        let (scale, p) = (self.scale[i], self.exponent);
+        // w p x^{p−1} / F^p = s; for p = 2, x = s F² / (2 w) = s · curv.
+        let x = if p == 2.0 { s * curv } else { scale * (s * scale / (self.weight[i] * p)).powf(1.0 / (p - 1.0)) };
         if x >= scale {
             (scale, 0.0)
         } else if p == 2.0 {
-            (x, scale * scale / (2.0 * w))
+            (x, curv)
         } else {
-            (x, x / ((p - 1.0) * s))
+            // dx/ds = x / ((p − 1) s) grows without bound as s → 0 for p > 2: capped, so that a
+            // muscle just leaving its lower bound does not freeze the Newton step.
+            (x, (x / ((p - 1.0) * s)).min(1e3 * curv))
         }
     }
 
@@ -336,25 +339,37 @@ impl Qp {
         self.weight[i] * if self.exponent == 2.0 { a * a } else { a.powf(self.exponent) }
     }
 
-    /// x(λ) into `w.x` (and derivatives into `w.d`, s into `w.s`); returns the dual value.
-    fn primal(&self, lambda: &[f64], w: &mut Work) -> f64 {
+    /// x(λ) into `w.x` (and derivatives into `w.d`) and the residual b − A x(λ) into `w.gt`,
+    /// in one pass over A; returns the dual value, the largest |residual| and the size of the
+    /// terms of A x (for the tolerance).
+    fn primal(&self, lambda: &[f64], w: &mut Work) -> (f64, f64, f64) {
         let (j, v) = (self.rows, self.vars);
         let mut q = 0.0;
+        let mut size = 0.0f64;
         for r in 0..j {
             q += lambda[r] * self.b[r];
+            w.gt[r] = self.b[r];
+            size = size.max(self.b[r].abs());
         }
-        for i in 0..v {
-            let mut s = 0.0;
-            for r in 0..j {
-                s += self.a[r * v + i] * lambda[r];
-            }
-            let (x, d) = self.var(i, s);
-            w.s[i] = s;
-            w.x[i] = x;
-            w.d[i] = d;
+        let lambda = &lambda[..j];
+        let gt = &mut w.gt[..j];
+        let (xs, ds, curv) = (&mut w.x[..v], &mut w.d[..v], &w.curv[..v]);
+        let w_s = &mut w.s[..v];
+        for (i, col) in self.at[..j * v].chunks_exact(j).enumerate() {
+            let s: f64 = col.iter().zip(lambda).map(|(a, l)| a * l).sum();
+            let (x, d) = self.var(i, s, curv[i]);
+            xs[i] = x;
+            ds[i] = d;
+            w_s[i] = s;
             q += self.cost(i, x) - s * x;
+            for (g, a) in gt.iter_mut().zip(col) {
+                let t = a * x;
+                *g -= t;
+                size = size.max(t.abs());
+            }
         }
-        q
+        let res = w.gt[..j].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        (q, res, size)
     }
 
     /// Whether direction `d` (J values) certifies that no x within the bounds meets A x = b:
@@ -388,31 +403,28 @@ impl Qp {
 
 /// Solve one sample from the multipliers `lambda` (J values, a warm start; the solution's on
 /// return). Returns the status and the iteration count; the solution is in `w.x`.
-pub fn solve(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> (Status, usize) {
+pub fn solve(qp: &mut Qp, lambda: &mut [f64], w: &mut Work) -> (Status, usize) {
     let (j, v) = (qp.rows, qp.vars);
-    for buf in [&mut w.s, &mut w.x, &mut w.d] {
+    for buf in [&mut w.s, &mut w.x, &mut w.d, &mut w.curv] {
         buf.resize(v, 0.0);
     }
-    for buf in [&mut w.g, &mut w.step, &mut w.trial, &mut w.pre] {
+    for buf in [&mut w.g, &mut w.step, &mut w.trial, &mut w.pre, &mut w.gt] {
         buf.resize(j, 0.0);
     }
     w.k.resize(j * j, 0.0);
-    let bscale = qp.b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
-    let mut q = qp.primal(lambda, w);
-    for it in 0..=MAX_ITERATIONS {
-        // The equality residual, and its scale: the torques and the terms that make them.
-        let mut res = 0.0f64;
-        let mut size = bscale;
-        for r in 0..j {
-            let mut ax = 0.0;
-            for i in 0..v {
-                let t = qp.a[r * v + i] * w.x[i];
-                ax += t;
-                size = size.max(t.abs());
-            }
-            w.g[r] = qp.b[r] - ax;
-            res = res.max(w.g[r].abs());
+    qp.at.resize(j * v, 0.0);
+    for r in 0..j {
+        for i in 0..v {
+            qp.at[i * j + r] = qp.a[r * v + i];
         }
+    }
+    for i in 0..v {
+        w.curv[i] = qp.reference(i);
+    }
+    let qp = &*qp;
+    let (mut q, mut res, mut size) = qp.primal(lambda, w);
+    std::mem::swap(&mut w.g, &mut w.gt);
+    for it in 0..=MAX_ITERATIONS {
         if res <= 1e-12 * size {
             return (Status::Optimal, it);
         }
@@ -424,19 +436,19 @@ pub fn solve(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> (Status, usize) {
         }
         // K = A D Aᵀ, regularised (relative to the same product with every variable free)
         // where the free variables do not span the rows.
+        let (d, curv) = (&w.d[..v], &w.curv[..v]);
         for r1 in 0..j {
+            let a1 = &qp.a[r1 * v..(r1 + 1) * v];
             for r2 in 0..=r1 {
-                let mut k = 0.0;
-                for i in 0..v {
-                    k += qp.a[r1 * v + i] * w.d[i] * qp.a[r2 * v + i];
-                }
+                let a2 = &qp.a[r2 * v..(r2 + 1) * v];
+                let k: f64 = a1.iter().zip(a2).zip(d).map(|((x, y), d)| x * d * y).sum();
                 w.k[r1 * j + r2] = k;
                 w.k[r2 * j + r1] = k;
             }
+            let full: f64 = a1.iter().zip(curv).map(|(x, c)| x * x * c).sum();
+            w.pre[r1] = full.max(1e-300);
         }
         for r in 0..j {
-            let full: f64 = (0..v).map(|i| qp.a[r * v + i].powi(2) * qp.reference(i)).sum();
-            w.pre[r] = full.max(1e-300);
             w.k[r * j + r] += 1e-12 * w.pre[r];
         }
         let newton = cholesky(&mut w.k, j);
@@ -444,55 +456,118 @@ pub fn solve(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> (Status, usize) {
             w.step.copy_from_slice(&w.g);
             cholesky_solve(&w.k, j, &mut w.step);
         }
-        let mut accepted = newton && line_search(qp, lambda, w, &mut q);
+        let before = res;
+        let mut accepted = newton && line_search(qp, lambda, w, &mut q, &mut res, &mut size);
+        if accepted && res > 0.5 * before && before <= 1e-6 * size && qp.exponent == 2.0 && polish(qp, lambda, w) {
+            // Stalled at a degenerate optimum (a muscle at its bound with a zero multiplier):
+            // the exact solution of the active set, checked against the KKT conditions.
+            return (Status::Optimal, it + 1);
+        }
         if !accepted {
             // Steepest ascent, preconditioned by the all-free curvature.
             for r in 0..j {
                 w.step[r] = w.g[r] / w.pre[r];
             }
-            accepted = line_search(qp, lambda, w, &mut q);
+            accepted = line_search(qp, lambda, w, &mut q, &mut res, &mut size);
         }
         if !accepted {
-            // No ascent left at the precision of the dual: restore x(λ) and stop.
-            qp.primal(lambda, w);
-            return (if qp.certifies_infeasible(&w.g) { Status::Infeasible } else { Status::MaxIterations }, it + 1);
+            // No ascent left at the precision of the dual.
+            let infeasible = qp.certifies_infeasible(&w.g);
+            return (if infeasible { Status::Infeasible } else { Status::MaxIterations }, it + 1);
         }
     }
     (Status::MaxIterations, MAX_ITERATIONS)
 }
 
+/// For p = 2: the exact optimum of the active set of `w.x` (each variable at a bound stays
+/// there, the others solve the equalities in closed form, x_F = C_F A_Fᵀ λ with
+/// (A_F C_F A_Fᵀ) λ = b − A_fixed x_fixed), written to `w.x` and λ if it satisfies the KKT
+/// conditions: the free variables within their bounds, and each bound variable's multiplier
+/// s_i of the right sign (to rounding). Returns whether it did.
+fn polish(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> bool {
+    let (j, v, m) = (qp.rows, qp.vars, qp.muscles);
+    let free = |i: usize, x: f64| i >= m || (x > 0.0 && x < qp.scale[i]);
+    // The right-hand side of the free variables, and their matrix.
+    for r in 0..j {
+        let mut b = qp.b[r];
+        for i in 0..v {
+            if !free(i, w.x[i]) {
+                b -= qp.a[r * v + i] * w.x[i];
+            }
+        }
+        w.step[r] = b;
+        for r2 in 0..=r {
+            let mut k = 0.0;
+            for i in 0..v {
+                if free(i, w.x[i]) {
+                    k += qp.a[r * v + i] * w.curv[i] * qp.a[r2 * v + i];
+                }
+            }
+            w.k[r * j + r2] = k;
+            w.k[r2 * j + r] = k;
+        }
+    }
+    if !cholesky(&mut w.k, j) {
+        return false;
+    }
+    cholesky_solve(&w.k, j, &mut w.step);
+    let tol = 1e-9;
+    let mut x = std::mem::take(&mut w.trial);
+    x.clear();
+    for i in 0..v {
+        let s: f64 = (0..j).map(|r| qp.a[r * v + i] * w.step[r]).sum();
+        let xi = w.x[i];
+        if free(i, xi) {
+            let y = s * w.curv[i];
+            if i < m && !(y >= -tol * qp.scale[i] && y <= qp.scale[i] * (1.0 + tol)) {
+                w.trial = x;
+                return false;
+            }
+            x.push(if i < m { y.clamp(0.0, qp.scale[i]) } else { y });
+        } else {
+            // At 0: s ≤ 0 (the cost's slope there); at F_max: s ≥ F_max / curv (its slope).
+            let scale = (qp.scale[i] / w.curv[i]).abs();
+            let ok = if xi <= 0.0 { s <= tol * scale } else { s >= scale * (1.0 - tol) };
+            if !ok {
+                w.trial = x;
+                return false;
+            }
+            x.push(xi);
+        }
+    }
+    w.x[..v].copy_from_slice(&x);
+    lambda.copy_from_slice(&w.step[..j]);
+    w.trial = x;
+    w.trial.resize(j, 0.0);
+    true
+}
+
 /// Backtracking along `w.step` on the (concave) dual: accept the first t with sufficient
-/// ascent, updating λ, x(λ) and the dual value `q`; false if none is found.
-fn line_search(qp: &Qp, lambda: &mut [f64], w: &mut Work, q: &mut f64) -> bool {
+/// ascent, updating λ, x(λ), the residual `w.g` and the dual value `q`; false (with `w.x`
+/// that of λ again) if none is found.
+fn line_search(qp: &Qp, lambda: &mut [f64], w: &mut Work, q: &mut f64, res: &mut f64, size: &mut f64) -> bool {
     let j = qp.rows;
     let slope: f64 = (0..j).map(|r| w.g[r] * w.step[r]).sum();
     if slope.is_nan() || slope <= 0.0 {
         return false;
     }
-    let res = w.g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let mut t = 1.0;
     for attempt in 0..60 {
         for r in 0..j {
             w.trial[r] = lambda[r] + t * w.step[r];
         }
         let trial = std::mem::take(&mut w.trial);
-        let qt = qp.primal(&trial, w);
+        let (qt, rt, st) = qp.primal(&trial, w);
         w.trial = trial;
         // The full step is also taken when it shrinks the residual (the dual's gradient)
         // without lowering the dual beyond its rounding: near the optimum the dual's values
         // differ by less than their rounding, and only the residual still tells a better
         // point from a worse one.
-        let shrinks = attempt == 0 && qt >= *q - 64.0 * f64::EPSILON * q.abs().max(qt.abs()) && {
-            let mut after = 0.0f64;
-            for r in 0..j {
-                let ax: f64 = (0..qp.vars).map(|i| qp.a[r * qp.vars + i] * w.x[i]).sum();
-                after = after.max((qp.b[r] - ax).abs());
-            }
-            after <= 0.5 * res
-        };
+        let shrinks = attempt == 0 && qt >= *q - 64.0 * f64::EPSILON * q.abs().max(qt.abs()) && rt <= 0.5 * *res;
         if shrinks || qt >= *q + 1e-4 * t * slope {
             lambda.copy_from_slice(&w.trial);
-            *q = qt;
+            std::mem::swap(&mut w.g, &mut w.gt);
+            (*q, *res, *size) = (qt, rt, st);
             return true;
         }
         t *= 0.5;
@@ -579,6 +654,7 @@ struct Scratch {
     qp: Qp,
     work: Work,
     lambda: Vec<f64>,
+    warm: Vec<f64>,
 }
 
 /// [`static_optimization`] into caller-provided buffers (any of the
@@ -611,6 +687,7 @@ pub fn static_optimization_into(
             vars,
             muscles: m,
             a: vec![0.0; nj * vars],
+            at: vec![0.0; nj * vars],
             b: vec![0.0; nj],
             weight: pr.weights.iter().copied().chain(std::iter::repeat_n(1.0, vars - m)).collect(),
             scale: vec![0.0; vars],
@@ -618,6 +695,7 @@ pub fn static_optimization_into(
         },
         work: Work::default(),
         lambda: vec![0.0; nj],
+        warm: vec![0.0; nj],
     };
     crate::par::run(big_n, CHUNK, settings.parallelism, &dims, out, scratch, |sc, a, b, mut o| {
         let mut first = Ok(());
@@ -674,7 +752,7 @@ fn solve_sample(
     out: &mut Buffers<'_>,
 ) {
     let (n, m) = (chain.n_links(), chain.n_muscles());
-    let Scratch { tau, arms, qp, work, lambda } = sc;
+    let Scratch { tau, arms, qp, work, lambda, warm } = sc;
     let (nj, v) = (qp.rows, qp.vars);
     let tau = &tau[l * n..(l + 1) * n];
     let arms = &arms[l * n * m..(l + 1) * n * m];
@@ -705,11 +783,11 @@ fn solve_sample(
         }
     }
     let (status, iterations) = if finite {
-        let warm: Vec<f64> = lambda.clone();
+        warm.copy_from_slice(lambda);
         let (st, it) = solve(qp, lambda, work);
         if st != Status::Optimal {
             // The next sample starts from the last good multipliers.
-            lambda.copy_from_slice(&warm);
+            lambda.copy_from_slice(warm);
             if !lambda.iter().all(|x| x.is_finite()) {
                 lambda.fill(0.0);
             }
