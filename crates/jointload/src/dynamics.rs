@@ -72,7 +72,7 @@ use crate::lanes::{Isa, Lane, F};
 use crate::model::Chain;
 use crate::outputs::{Buffers, Dims, Output};
 use crate::stages::kinematics::{directions, offsets};
-use crate::stages::{body_loads, joint_loads, mass_matrix as mm, muscles, Workspace};
+use crate::stages::{body_loads, forward, mass_matrix as mm, muscles, Workspace};
 
 /// Samples per work item on several threads.
 const CHUNK: usize = 256;
@@ -264,22 +264,10 @@ impl BlockKernel for ForwardKernel<'_, '_> {
     ) -> Result<()> {
         let (ch, inp) = (self.chain, &self.inputs);
         let n = ch.n_links();
-        // Inverse dynamics at θ̈ = 0: τ⁰ and τ^M.
-        let err = body_loads::block::<L, true>(ws, ch, inp, None, s0, valid);
-        match inp.joint_torque {
-            Some(t) => {
-                let bad = L::load_rows(&mut ws.tau_in[..n], t, s0, valid, n, 0);
-                ws.bad += bad;
-            }
-            None => ws.tau_in[..n].fill(L::zero()),
-        }
-        joint_loads::joint_loads(ws, ch.lengths(), n, crate::inputs::Formulation::Distal);
-        // Q_k = x_k − x_{k+1} of x_k = τ^a_k + τ^M_k − τ⁰_k (x_{n+1} = 0).
-        let Workspace { tau_in, tm, tau, rhs, .. } = &mut *ws;
-        let x = |k: usize| if k > n { L::zero() } else { tau_in[k - 1] + tm[k] - tau[k] };
-        for k in 1..=n {
-            rhs[k - 1] = x(k) - x(k + 1);
-        }
+        // Inverse dynamics at θ̈ = 0, then M θ̈ = Q.
+        let err = forward::loads_at_rest(ws, ch, inp, s0, valid);
+        forward::unbalanced_torques(ws, n);
+        forward::generalised_forces(&ws.tau[..n + 2], &mut ws.rhs[..n]);
         let err = earliest(err, mm::solve_chain(ws, ch, &self.mu, s0, valid));
         if let Some(b) = out.get_mut(Output::ThetaDdot) {
             let x = &ws.rhs;

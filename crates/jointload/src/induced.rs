@@ -85,11 +85,11 @@ use crate::kernel::{run_block, BlockKernel, LaneScratch};
 use crate::lanes::{Isa, Lane, F, V};
 use crate::model::Chain;
 use crate::outputs::{Buffers, Dims, Output, INDUCED};
-use crate::stages::joint_loads::{inertial_joint_forces, joint_loads};
+use crate::stages::joint_loads::inertial_joint_forces;
 use crate::stages::kinematics::joint_positions;
 use crate::stages::mass_matrix::{self as mm, cholesky, cholesky_solve, factor_chain, solve_factored};
 use crate::stages::sources::{single, uniform, SourceLoads};
-use crate::stages::{body_loads, Workspace};
+use crate::stages::{body_loads, forward, Workspace};
 use crate::table::{Arrays, Component, Table, Totals};
 
 /// Samples per work item on several threads (a multiple of the SIMD block).
@@ -521,16 +521,11 @@ impl BlockKernel for Kernel<'_> {
         let kc = self.constraints.len();
 
         // The summed loads at θ̈ = 0, as forward dynamics: τ⁰, Φ⁰ − F^M, F^M and τ^M.
-        let mut err = body_loads::block::<L, true>(&mut sc.ws, ch, inp, None, s0, valid);
+        let mut err = forward::loads_at_rest(&mut sc.ws, ch, inp, s0, valid);
         if !body_loads::needs_positions(inp) {
             joint_positions(&sc.ws.u, l, &mut sc.ws.j, n);
         }
         let mut bad = sc.ws.bad;
-        match inp.joint_torque {
-            Some(t) => bad += L::load_rows(&mut sc.ws.tau_in[..n], t, s0, valid, n, 0),
-            None => sc.ws.tau_in[..n].fill(L::zero()),
-        }
-        joint_loads(&mut sc.ws, l, n, crate::inputs::Formulation::Distal);
         // Every source's load.
         err = earliest(err, sc.loads.prepare(&sc.ws, ch, inp, false, s0, valid, &mut bad));
         // Each constrained point: its body, its offset from J_b, and its columns of G.
@@ -584,11 +579,9 @@ impl BlockKernel for Kernel<'_> {
 
         // The totals, from the summed loads: x = τ^a + τ^M − τ⁰, γ = −β − a_{J_1}.
         {
+            forward::unbalanced_torques(&mut sc.ws, n);
             let ws = &sc.ws;
-            for k in 1..=n {
-                sc.x[k] = ws.tau_in[k - 1] + ws.tm[k] - ws.tau[k];
-            }
-            sc.x[n + 1] = L::zero();
+            sc.x[1..=n + 1].copy_from_slice(&ws.tau[1..=n + 1]);
             let a_base = sc.loads.a_base;
             for ci in 0..kc {
                 let (b, rel) = sc.at[ci];
@@ -756,9 +749,7 @@ impl Kernel<'_> {
         let k2 = 2 * self.constraints.len();
         let Scratch { ws, x, lam, g, y, a, inertial, .. } = sc;
         let z = &mut ws.rhs[..n];
-        for k in 1..=n {
-            z[k - 1] = x[k] - x[k + 1];
-        }
+        forward::generalised_forces(&x[..n + 2], z);
         solve_factored(&ws.chol[..=n], z);
         if k2 > 0 {
             // λ = A⁻¹ (γ − G z), θ̈ = z + Y λ.

@@ -6,6 +6,7 @@
 //! | [`body_loads`] | each body's load D_i and its own moment M_i about J_i: inertia, weight, contacts (force, point, free moment), base acceleration | Eqs. (2)–(4), (14)–(16) |
 //! | [`muscles`] | lines of action, the spanning forces and their moments, moment arms | Eqs. (12), (22) |
 //! | [`joint_loads`] | joint forces and joint torques: suffix sums (distal) or prefix sums (proximal) of the body loads | Eqs. (9), (10), (13), (23), (24) |
+//! | [`forward`] | the right-hand side of the equations of motion from inverse dynamics at θ̈ = 0 | Eqs. (20), (23) |
 //! | [`mass_matrix`] | the θ̈ coefficients of the joint-torque differences: the mass matrix, its Cholesky factor and solve | Eqs. (17)–(21) |
 //!
 //! Every stage reads and writes one [`Workspace`], the per-worker scratch of a block of
@@ -19,6 +20,7 @@ use crate::lanes::{Lane, V};
 use crate::model::Chain;
 
 pub mod body_loads;
+pub mod forward;
 pub mod joint_loads;
 pub mod kinematics;
 pub mod mass_matrix;
