@@ -249,3 +249,47 @@ fn the_earliest_failing_sample_is_reported_whatever_the_muscle_order() {
     let arms = jointload::moment_arms(&chain, &th, Parallelism::Sequential).unwrap_err();
     assert_eq!(first(arms), (1, 1));
 }
+
+/// Finite but huge inputs whose outputs overflow (θ̇ = 1e160 squares to ∞; two tensions of
+/// 1e308 add to ∞) make their sample wholly NaN, as a NaN input does, in every algorithm that
+/// runs on the block kernels; the other samples are untouched. Without the overflow rule the
+/// sample holds a mix of infinities, NaN and finite values.
+#[test]
+fn a_sample_whose_outputs_overflow_is_wholly_nan() {
+    let mut spec = two_links();
+    spec.muscles = vec![
+        Muscle::new("a", ("pelvis", [0.0, 0.05]), ("shank", [0.1, 0.02])),
+        Muscle::new("b", ("pelvis", [0.0, 0.06]), ("shank", [0.12, 0.02])),
+    ];
+    let chain = Chain::new(spec).unwrap();
+    let th = [0.3, 0.5, 0.3, 0.5, 0.3, 0.5];
+    let thd = [1.0, 2.0, 1e160, 2.0, 1.0, 2.0];
+    let thdd = [0.0; 6];
+    let tension = [10.0, 20.0, 10.0, 20.0, 1e308, 1e308];
+    let inputs = Inputs::new(&th, &thd, &thdd).muscle_forces(&tension);
+    let out = chain.inverse_dynamics(&inputs, &jointload::Options::default()).unwrap();
+    let rows = |v: &[f64], per: usize, s: usize| v[s * per..(s + 1) * per].to_vec();
+    for (name, v, per) in [
+        ("joint_torque", &out.joint_torque, 2),
+        ("joint_force", &out.joint_force, 4),
+        ("muscle_torque", &out.muscle_torque, 2),
+        ("residual_torque", &out.residual_torque, 2),
+        ("com_acceleration", &out.com_acceleration, 4),
+    ] {
+        assert!(rows(v, per, 0).iter().all(|x| x.is_finite()), "{name}: sample 0");
+        for s in [1, 2] {
+            assert!(rows(v, per, s).iter().all(|x| x.is_nan()), "{name}: sample {s}: {:?}", rows(v, per, s));
+        }
+    }
+    let c = jointload::contributions(&chain, &inputs, &jointload::Options::default(), None).unwrap();
+    let ns = c.sources.len();
+    assert!(c.joint_force[..2 * 2 * ns].iter().all(|x| x.is_finite()));
+    assert!(c.joint_force[2 * 2 * ns..2 * 2 * 2 * ns].iter().all(|x| x.is_nan()));
+    let state = Inputs::state(&th, &thd).muscle_forces(&tension);
+    let fd = jointload::forward_dynamics(&chain, &state, Parallelism::Sequential).unwrap();
+    assert!(fd[..2].iter().all(|x| x.is_finite()) && fd[2..].iter().all(|x| x.is_nan()), "{fd:?}");
+    let r = jointload::induced(&chain, &state, &[], None, Parallelism::Sequential).unwrap();
+    let per = r.theta_ddot_contributions.len() / 3;
+    assert!(r.theta_ddot_contributions[..per].iter().all(|x| x.is_finite()));
+    assert!(r.theta_ddot_contributions[per..].iter().all(|x| x.is_nan()));
+}

@@ -97,6 +97,29 @@ def test_a_non_finite_tension_makes_only_its_sample_nan(bad: float) -> None:
     assert np.isnan(fd.theta_ddot[2]).all() and np.isfinite(fd.theta_ddot[[0, 1, 3, 4]]).all()
 
 
+@pytest.mark.parametrize("what", ["velocity", "tension"])
+def test_a_sample_whose_outputs_overflow_is_wholly_nan(what: str) -> None:
+    # Finite inputs whose outputs overflow: theta_dot = 1e160 squares to inf; two tensions of
+    # 1e308 on the same joints add to inf. Without the rule the sample mixes inf, NaN and
+    # finite values (the joint torque needs no tension and stays finite).
+    c = chain()
+    z = np.zeros_like(THETA)
+    theta_dot = np.ones_like(THETA)
+    tensions = np.full((5, 2), 50.0)
+    if what == "velocity":
+        theta_dot[3, 0] = 1e160
+    else:
+        tensions[3] = 1e308
+    res = c.inverse_dynamics(THETA, theta_dot, z, muscle_forces=tensions, contributions=True)
+    for name in ("joint_force", "muscle_torque", "joint_torque", "residual_torque", "joint_force_contributions"):
+        got = getattr(res, name)
+        assert np.isnan(got[3]).all(), name
+        assert np.isfinite(got[[0, 1, 2, 4]]).all(), name
+    ind = c.induced(THETA, theta_dot, muscle_forces=tensions)
+    assert np.isnan(ind.joint_force_contributions[3]).all()
+    assert np.isfinite(ind.joint_force_contributions[[0, 1, 2, 4]]).all()
+
+
 def test_coincident_attachments_in_a_sample_with_a_non_finite_input_are_not_an_error() -> None:
     c = chain()
     theta = THETA.copy()

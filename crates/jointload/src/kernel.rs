@@ -3,7 +3,9 @@
 //! An algorithm's kernel evaluates one block of `L::WIDTH` samples into the workspace and
 //! writes its outputs ([`BlockKernel::block`]). [`run_lanes`] walks a range of samples block
 //! by block (a last, partial block repeats its last sample and writes only its real ones)
-//! and gives every output of a sample with a non-finite input the value NaN. [`run_block`]
+//! and gives every output of a sample with a non-finite input the value NaN — and of a
+//! sample whose outputs overflowed (finite but huge inputs: an infinity, or the NaN of
+//! ∞ − ∞, in some output), so that a sample is either wholly finite or wholly NaN. [`run_block`]
 //! runs it on [`F`] lanes compiled for the instruction set chosen at run time: the kernel
 //! and every stage it inlines are compiled once per instruction set.
 
@@ -44,6 +46,23 @@ pub trait BlockKernel: Sync {
     ) -> Result<()>;
 }
 
+/// Samples per overflow check: the outputs just written, still in cache.
+const CHECKED: usize = 256;
+
+/// A sample whose outputs overflowed from finite inputs (an infinity, or the NaN of ∞ − ∞, in
+/// some output) is NaN throughout: one pass over the outputs of local samples `a..b`, then
+/// sample by sample only if it found one.
+#[inline(always)]
+fn finite_or_nan(out: &mut Buffers<'_>, a: usize, b: usize, dims: &Dims) {
+    if !out.samples_finite(a, b - a, dims) {
+        for o in a..b {
+            if !out.samples_finite(o, 1, dims) {
+                out.fill_nan(o, dims);
+            }
+        }
+    }
+}
+
 /// Samples `start..end` block by block into `out`, which holds exactly those samples.
 #[inline(always)]
 pub fn run_lanes<K: BlockKernel, L: Lane>(
@@ -56,6 +75,8 @@ pub fn run_lanes<K: BlockKernel, L: Lane>(
     let dims = k.dims();
     let mut first = None;
     let mut s0 = start;
+    // Local samples before this one have had their outputs checked for overflow.
+    let mut checked = 0;
     while s0 < end {
         let valid = L::WIDTH.min(end - s0);
         if let (Err(e), None) = (k.block(ws, s0, valid, s0 - start, &mut out), &first) {
@@ -70,6 +91,11 @@ pub fn run_lanes<K: BlockKernel, L: Lane>(
             }
         }
         s0 += L::WIDTH;
+        let done = s0.min(end) - start;
+        if done - checked >= CHECKED || s0 >= end {
+            finite_or_nan(&mut out, checked, done, &dims);
+            checked = done;
+        }
     }
     first.map_or(Ok(()), Err)
 }

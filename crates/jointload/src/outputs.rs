@@ -321,6 +321,26 @@ impl<'a> Buffers<'a> {
         (front, back)
     }
 
+    /// Whether every output value of the local samples `o..o + count` is finite: one pass over
+    /// their (contiguous) rows of each buffer, testing the exponent bits (all ones for an
+    /// infinity or a NaN) with integer operations the compiler vectorises.
+    #[inline]
+    pub(crate) fn samples_finite(&self, o: usize, count: usize, dims: &Dims) -> bool {
+        const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+        self.slots.iter().enumerate().all(|(i, slot)| match slot {
+            Some(b) => {
+                let p = REGISTRY[i].output.per_sample(dims);
+                let rows = &b[o * p..(o + count) * p];
+                let mut any = 0u64;
+                for &x in rows {
+                    any |= u64::from(x.to_bits() & EXPONENT == EXPONENT);
+                }
+                any == 0
+            }
+            None => true,
+        })
+    }
+
     /// Set every output of local sample `o` to NaN.
     pub(crate) fn fill_nan(&mut self, o: usize, dims: &Dims) {
         for (i, slot) in self.slots.iter_mut().enumerate() {
