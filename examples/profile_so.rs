@@ -24,7 +24,8 @@ fn chain(joints: usize) -> Chain {
 }
 
 fn main() {
-    for joints in [3, 9] {
+    let only: Option<usize> = std::env::var("JOINTS").ok().and_then(|v| v.parse().ok());
+    for joints in [3, 9].into_iter().filter(|j| only.is_none_or(|o| o == *j)) {
         let ch = chain(joints);
         let n_samples: usize = std::env::var("N").ok().and_then(|v| v.parse().ok()).unwrap_or(100_000);
         let (mut th, mut thd, mut thdd) = (vec![], vec![], vec![]);

@@ -262,6 +262,71 @@ fn other_exponents_rarely_stop_at_the_iteration_limit() {
     assert!(stopped * 50 <= total, "{stopped} of {total} samples stopped at the iteration limit");
 }
 
+/// A smooth, densely sampled motion in which muscles reach and leave their bounds: each
+/// sample starts from the previous one's active set, and every sample must still be the
+/// enumerated optimum, including those where the set changes (where a prediction accepted on
+/// a loose test would be off by the overshoot).
+#[test]
+fn trajectory_through_changing_active_sets_is_optimal_everywhere() {
+    let chain = Chain::new(ChainSpec {
+        links: vec![Link::new("thigh", 0.45, 8.0, [0.2, 0.0], 0.15), Link::new("shank", 0.45, 4.0, [0.2, 0.0], 0.07)],
+        muscles: vec![
+            Muscle::new("flexor", ("base", [0.0, 0.05]), ("thigh", [0.1, 0.02])).with_max_force(1500.0),
+            Muscle::new("extensor", ("base", [0.0, -0.05]), ("thigh", [0.1, -0.02])).with_max_force(1200.0),
+            Muscle::new("knee flexor", ("thigh", [0.3, -0.03]), ("shank", [0.05, -0.02])).with_max_force(900.0),
+            Muscle::new("knee extensor", ("thigh", [0.3, 0.04]), ("shank", [0.05, 0.03])).with_max_force(1100.0),
+            Muscle::new("biarticular", ("base", [0.0, -0.06]), ("shank", [0.04, -0.02])).with_max_force(400.0),
+        ],
+        gravity: [0.0, -9.81],
+        ..Default::default()
+    })
+    .unwrap();
+    let (big_n, n, m) = (3000, 2, 5);
+    let (mut th, mut thd, mut thdd) = (vec![], vec![], vec![]);
+    for s in 0..big_n {
+        let t = s as f64 / big_n as f64;
+        let w = 2.0 * std::f64::consts::PI;
+        // A swing large and fast enough to saturate the weaker muscles at times.
+        th.extend([-1.2 + 1.1 * (w * t).sin(), 0.9 * (2.0 * w * t + 0.5).sin()]);
+        thd.extend([1.1 * w * (w * t).cos(), 1.8 * w * (2.0 * w * t + 0.5).cos()]);
+        thdd.extend([-1.1 * w * w * (w * t).sin(), -3.6 * w * w * (2.0 * w * t + 0.5).sin()]);
+    }
+    let reserves = [30.0, 30.0];
+    let settings = Settings { reserves: Some(&reserves), parallelism: seq(), ..Default::default() };
+    let so = static_optimization(&chain, &Inputs::new(&th, &thd, &thdd), &settings).unwrap();
+    let arms = moment_arms(&chain, &th, seq()).unwrap();
+    let fmax = [1500.0, 1200.0, 900.0, 1100.0, 400.0];
+    let mut changes = 0;
+    let mut last: Option<Vec<u8>> = None;
+    for s in 0..big_n {
+        let a = DMatrix::from_fn(n, m + n, |r, c| {
+            if c < m {
+                arms[(s * n + r) * m + c]
+            } else if c - m == r {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        let b = DVector::from_iterator(n, (0..n).map(|k| so.joint_torque[s * n + k]));
+        let h: Vec<f64> =
+            (0..m + n).map(|i| if i < m { 2.0 / (fmax[i] * fmax[i]) } else { 2.0 / (30.0 * 30.0) }).collect();
+        let upper: Vec<f64> = (0..m + n).map(|i| if i < m { fmax[i] } else { f64::INFINITY }).collect();
+        let x = enumerate(&Plain { a, b, h, upper, muscles: m }).expect("feasible with reserves");
+        assert_eq!(so.status[s], 0.0, "sample {s}");
+        for i in 0..m {
+            let got = so.muscle_forces[s * m + i];
+            assert!((got - x[i]).abs() <= 1e-8 * fmax[i], "sample {s}, F_{i} = {got} vs {}", x[i]);
+        }
+        let set: Vec<u8> =
+            (0..m).map(|i| u8::from(x[i] > 1e-9 * fmax[i]) + u8::from(x[i] >= fmax[i] * (1.0 - 1e-12))).collect();
+        changes += usize::from(last.as_ref().is_some_and(|l| *l != set));
+        last = Some(set);
+    }
+    // The motion must cross bounds for the test to test the crossing.
+    assert!(changes >= 6, "the active set changed only {changes} times");
+}
+
 /// One joint, no bound active, p = 2: F_m = τ r_m F_max,m² / Σ_j r_j² F_max,j² (stationarity
 /// 2 F_m / F_max,m² = λ r_m and the torque balance Σ r_m F_m = τ, solved for λ).
 #[test]

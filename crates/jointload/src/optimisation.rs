@@ -249,8 +249,8 @@ fn problem<'a>(chain: &Chain, big_n: usize, s: &Settings<'a>) -> Result<Problem<
     })
 }
 
-/// One sample's problem in the solver's form: J equality rows over the variables (the M
-/// muscles, then one reserve per row when there are reserves), A row-major J × V.
+/// One sample's problem in the solver's form: J equality rows over V variables (the M
+/// muscles, then one reserve per row when there are reserves).
 pub struct Qp {
     /// Rows J and variables V.
     pub rows: usize,
@@ -258,18 +258,20 @@ pub struct Qp {
     pub vars: usize,
     /// Muscles M (the first M variables).
     pub muscles: usize,
-    /// J × V, row-major.
-    pub a: Vec<f64>,
-    /// A transposed (V × J): each variable's column, contiguous. Filled by [`solve`].
+    /// The constraint matrix by columns: variable i's J coefficients at `i * J..(i + 1) * J`.
     pub at: Vec<f64>,
     /// J right-hand sides (the joint torques).
     pub b: Vec<f64>,
-    /// Per variable: the weight w (muscles) and the scale F_max (muscles) or ρ (reserves).
+    /// Per variable: the weight w (muscles; 1 for reserves).
     pub weight: Vec<f64>,
     /// Per variable: F_max of a muscle, ρ of a reserve.
     pub scale: Vec<f64>,
     /// The exponent p of the muscle terms (reserves are always squared).
     pub exponent: f64,
+    /// Per variable: the curvature scale of [`Qp::curvatures`], kept with `scale`.
+    pub curv: Vec<f64>,
+    /// Per variable: the largest |coefficient| of its column, kept with `at`.
+    pub colmax: Vec<f64>,
 }
 
 /// The solver's working vectors (allocated once per worker).
@@ -284,7 +286,28 @@ pub struct Work {
     trial: Vec<f64>,
     pre: Vec<f64>,
     gt: Vec<f64>,
-    curv: Vec<f64>,
+    free: Vec<f64>,
+    /// Whether `x` and `d` hold the optimum of the previous sample (its active set).
+    known: bool,
+}
+
+impl Work {
+    /// Forget the previous sample's optimum: the next solve starts from its multipliers only.
+    pub fn forget(&mut self) {
+        self.known = false;
+    }
+}
+
+/// The row count the solver's loops run over: the constant `J` of a specialised copy, or the
+/// problem's own when `J` is 0. With a constant the compiler unrolls the short row loops,
+/// which is most of the solver's time for the few joints of a limb.
+#[inline(always)]
+fn dim<const J: usize>(rows: usize) -> usize {
+    if J == 0 {
+        rows
+    } else {
+        J
+    }
 }
 
 impl Qp {
@@ -315,15 +338,23 @@ impl Qp {
         }
     }
 
-    /// A curvature scale of variable i (dx/ds of the p = 2 term with the same bound and
-    /// weight): for regularising and preconditioning the dual steps.
-    #[inline]
-    fn reference(&self, i: usize) -> f64 {
-        let scale = self.scale[i];
-        if i >= self.muscles {
-            0.5 * scale * scale
-        } else {
-            scale * scale / (2.0 * self.weight[i])
+    /// Each variable's curvature scale into `curv`, from `scale` and `weight`: dx/ds of the
+    /// p = 2 term with the same bound and weight (for p = 2 the slope of x(s) itself; for
+    /// other p, for regularising and preconditioning the dual steps).
+    pub fn curvatures(&mut self) {
+        self.curv.resize(self.vars, 0.0);
+        for i in 0..self.vars {
+            let scale = self.scale[i];
+            self.curv[i] = if i >= self.muscles { 0.5 * scale * scale } else { scale * scale / (2.0 * self.weight[i]) };
+        }
+    }
+
+    /// Each column's largest |coefficient| into `colmax`, from `at`.
+    pub fn column_sizes(&mut self) {
+        let j = self.rows;
+        self.colmax.resize(self.vars, 0.0);
+        for (c, col) in self.colmax.iter_mut().zip(self.at.chunks_exact(j)) {
+            *c = col.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         }
     }
 
@@ -340,45 +371,53 @@ impl Qp {
     }
 
     /// x(λ) into `w.x` (and derivatives into `w.d`) and the residual b − A x(λ) into `w.gt`,
-    /// in one pass over A; returns the dual value, the largest |residual| and the size of the
-    /// terms of A x (for the tolerance).
-    fn primal(&self, lambda: &[f64], w: &mut Work) -> (f64, f64, f64) {
-        let (j, v) = (self.rows, self.vars);
+    /// in one pass over A; returns the dual value (when `VALUE`; 0 otherwise), the largest
+    /// |residual| and the size of the terms of A x (for the tolerance).
+    fn primal<const J: usize, const VALUE: bool>(&self, lambda: &[f64], w: &mut Work) -> (f64, f64, f64) {
+        let (j, v) = (dim::<J>(self.rows), self.vars);
+        let lambda = &lambda[..j];
+        let gt = &mut w.gt[..j];
+        let b = &self.b[..j];
         let mut q = 0.0;
         let mut size = 0.0f64;
         for r in 0..j {
-            q += lambda[r] * self.b[r];
-            w.gt[r] = self.b[r];
-            size = size.max(self.b[r].abs());
+            q += lambda[r] * b[r];
+            gt[r] = b[r];
+            size = size.max(b[r].abs());
         }
-        let lambda = &lambda[..j];
-        let gt = &mut w.gt[..j];
-        let (xs, ds, curv) = (&mut w.x[..v], &mut w.d[..v], &w.curv[..v]);
-        let w_s = &mut w.s[..v];
+        let (xs, ds, ss) = (&mut w.x[..v], &mut w.d[..v], &mut w.s[..v]);
+        let (curv, colmax) = (&self.curv[..v], &self.colmax[..v]);
         for (i, col) in self.at[..j * v].chunks_exact(j).enumerate() {
-            let s: f64 = col.iter().zip(lambda).map(|(a, l)| a * l).sum();
+            let col = &col[..j];
+            let mut s = 0.0;
+            for r in 0..j {
+                s += col[r] * lambda[r];
+            }
             let (x, d) = self.var(i, s, curv[i]);
             xs[i] = x;
             ds[i] = d;
-            w_s[i] = s;
-            q += self.cost(i, x) - s * x;
-            for (g, a) in gt.iter_mut().zip(col) {
-                let t = a * x;
-                *g -= t;
-                size = size.max(t.abs());
+            ss[i] = s;
+            if VALUE {
+                q += self.cost(i, x) - s * x;
             }
+            for r in 0..j {
+                gt[r] -= col[r] * x;
+            }
+            // The largest |A_ri x_i| of the column, exactly.
+            size = size.max(x.abs() * colmax[i]);
         }
-        let res = w.gt[..j].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let res = gt.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         (q, res, size)
     }
 
     /// Whether direction `d` (J values) certifies that no x within the bounds meets A x = b:
     /// dᵀb exceeds the largest dᵀA x over the box (only muscles are bounded).
-    fn certifies_infeasible(&self, d: &[f64]) -> bool {
+    fn certifies_infeasible<const J: usize>(&self, d: &[f64]) -> bool {
         if self.vars > self.muscles {
             return false;
         }
-        let (j, v) = (self.rows, self.vars);
+        let (j, v) = (dim::<J>(self.rows), self.vars);
+        let d = &d[..j];
         let norm = d.iter().map(|x| x * x).sum::<f64>().sqrt();
         if norm.is_nan() || norm <= 0.0 {
             return false;
@@ -389,10 +428,10 @@ impl Qp {
             size += (d[r] * self.b[r]).abs();
         }
         let mut support = 0.0;
-        for i in 0..v {
+        for (i, col) in self.at[..j * v].chunks_exact(j).enumerate() {
             let mut c = 0.0;
             for r in 0..j {
-                c += self.a[r * v + i] * d[r];
+                c += col[r] * d[r];
             }
             support += self.scale[i] * c.max(0.0);
             size += self.scale[i] * c.abs();
@@ -403,27 +442,98 @@ impl Qp {
 
 /// Solve one sample from the multipliers `lambda` (J values, a warm start; the solution's on
 /// return). Returns the status and the iteration count; the solution is in `w.x`.
-pub fn solve(qp: &mut Qp, lambda: &mut [f64], w: &mut Work) -> (Status, usize) {
-    let (j, v) = (qp.rows, qp.vars);
-    for buf in [&mut w.s, &mut w.x, &mut w.d, &mut w.curv] {
-        buf.resize(v, 0.0);
+pub fn solve(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> (Status, usize) {
+    macro_rules! by_rows {
+        ($($j:literal)*) => {
+            match qp.rows {
+                $($j => solve_rows::<$j>(qp, lambda, w),)*
+                _ => solve_rows::<0>(qp, lambda, w),
+            }
+        };
     }
-    for buf in [&mut w.g, &mut w.step, &mut w.trial, &mut w.pre, &mut w.gt] {
-        buf.resize(j, 0.0);
+    by_rows!(1 2 3 4 5 6 7 8 9)
+}
+
+fn solve_rows<const J: usize>(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> (Status, usize) {
+    let (j, v) = (dim::<J>(qp.rows), qp.vars);
+    if w.x.len() != v || w.g.len() != j {
+        for buf in [&mut w.s, &mut w.x, &mut w.d, &mut w.free] {
+            buf.resize(v, 0.0);
+        }
+        for buf in [&mut w.g, &mut w.step, &mut w.trial, &mut w.pre, &mut w.gt] {
+            buf.resize(j, 0.0);
+        }
+        w.k.resize(j * j, 0.0);
     }
-    w.k.resize(j * j, 0.0);
-    qp.at.resize(j * v, 0.0);
-    for r in 0..j {
-        for i in 0..v {
-            qp.at[i * j + r] = qp.a[r * v + i];
+    if qp.exponent == 2.0 && std::mem::take(&mut w.known) && predict::<J>(qp, lambda, w) {
+        w.known = true;
+        return (Status::Optimal, 1);
+    }
+    let start = qp.primal::<J, true>(lambda, w);
+    std::mem::swap(&mut w.g, &mut w.gt);
+    let status = newton::<J>(qp, lambda, w, start);
+    w.known = status.0 == Status::Optimal;
+    status
+}
+
+/// For p = 2, along a trajectory: the optimum of the previous sample's active set (its
+/// muscles at a bound stay at that bound, the others and the reserves solve the equalities
+/// in closed form, as in [`polish`]), accepted when x(λ) at its multipliers meets the
+/// equalities, which proves it optimal (x(λ) minimises the Lagrangian for any λ). One J × J
+/// solve and one pass over A, against the Newton loop's two passes. On refusal `lambda` is
+/// unchanged.
+fn predict<const J: usize>(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> bool {
+    let (j, v, m) = (dim::<J>(qp.rows), qp.vars, qp.muscles);
+    w.step[..j].copy_from_slice(&qp.b[..j]);
+    let k = &mut w.k[..j * j];
+    k.fill(0.0);
+    for (i, col) in qp.at[..j * v].chunks_exact(j).enumerate() {
+        if i >= m || w.d[i] != 0.0 {
+            let c = qp.curv[i];
+            rank_one::<J>(k, col, c);
+        } else if w.x[i] > 0.0 {
+            // At its upper bound (this sample's).
+            for r in 0..j {
+                w.step[r] -= col[r] * qp.scale[i];
+            }
         }
     }
-    for i in 0..v {
-        w.curv[i] = qp.reference(i);
+    // Not regularised: a singular K fails the factorisation, an ill-conditioned one the
+    // check below, and either way the Newton loop takes over.
+    if !cholesky::<J>(k, j) {
+        return false;
     }
-    let qp = &*qp;
-    let (mut q, mut res, mut size) = qp.primal(lambda, w);
-    std::mem::swap(&mut w.g, &mut w.gt);
+    cholesky_solve::<J>(&w.k, j, &mut w.step);
+    let candidate = std::mem::take(&mut w.step);
+    let (_, res, size) = qp.primal::<J, false>(&candidate, w);
+    let ok = res <= 1e-12 * size;
+    if ok {
+        lambda[..j].copy_from_slice(&candidate[..j]);
+        std::mem::swap(&mut w.g, &mut w.gt);
+    }
+    w.step = candidate;
+    ok
+}
+
+/// Newton's method on the dual from `lambda`, with x(λ), the residual `w.g` and the dual
+/// value `q` already evaluated there.
+fn newton<const J: usize>(
+    qp: &Qp,
+    lambda: &mut [f64],
+    w: &mut Work,
+    (mut q, mut res, mut size): (f64, f64, f64),
+) -> (Status, usize) {
+    let (j, v) = (dim::<J>(qp.rows), qp.vars);
+    // The diagonal of A C Aᵀ with every variable free.
+    w.pre[..j].fill(0.0);
+    for (i, col) in qp.at[..j * v].chunks_exact(j).enumerate() {
+        for r in 0..j {
+            w.pre[r] += col[r] * col[r] * qp.curv[i];
+        }
+    }
+    for r in 0..j {
+        w.pre[r] = w.pre[r].max(1e-300);
+    }
     for it in 0..=MAX_ITERATIONS {
         if res <= 1e-12 * size {
             return (Status::Optimal, it);
@@ -431,34 +541,31 @@ pub fn solve(qp: &mut Qp, lambda: &mut [f64], w: &mut Work) -> (Status, usize) {
         if it == MAX_ITERATIONS {
             break;
         }
-        if qp.certifies_infeasible(lambda) || qp.certifies_infeasible(&w.g) {
+        if qp.certifies_infeasible::<J>(lambda) || qp.certifies_infeasible::<J>(&w.g) {
             return (Status::Infeasible, it);
         }
-        // K = A D Aᵀ, regularised (relative to the same product with every variable free)
-        // where the free variables do not span the rows.
-        let (d, curv) = (&w.d[..v], &w.curv[..v]);
-        for r1 in 0..j {
-            let a1 = &qp.a[r1 * v..(r1 + 1) * v];
-            for r2 in 0..=r1 {
-                let a2 = &qp.a[r2 * v..(r2 + 1) * v];
-                let k: f64 = a1.iter().zip(a2).zip(d).map(|((x, y), d)| x * d * y).sum();
-                w.k[r1 * j + r2] = k;
-                w.k[r2 * j + r1] = k;
+        // K = A D Aᵀ (lower triangle), regularised (relative to the same product with every
+        // variable free) where the free variables do not span the rows.
+        let k = &mut w.k[..j * j];
+        k.fill(0.0);
+        for (i, col) in qp.at[..j * v].chunks_exact(j).enumerate() {
+            let di = w.d[i];
+            if di == 0.0 {
+                continue;
             }
-            let full: f64 = a1.iter().zip(curv).map(|(x, c)| x * x * c).sum();
-            w.pre[r1] = full.max(1e-300);
+            rank_one::<J>(k, col, di);
         }
         for r in 0..j {
-            w.k[r * j + r] += 1e-12 * w.pre[r];
+            k[r * j + r] += 1e-12 * w.pre[r];
         }
-        let newton = cholesky(&mut w.k, j);
+        let newton = cholesky::<J>(k, j);
         if newton {
-            w.step.copy_from_slice(&w.g);
-            cholesky_solve(&w.k, j, &mut w.step);
+            w.step[..j].copy_from_slice(&w.g[..j]);
+            cholesky_solve::<J>(&w.k, j, &mut w.step);
         }
         let before = res;
-        let mut accepted = newton && line_search(qp, lambda, w, &mut q, &mut res, &mut size);
-        if accepted && res > 0.5 * before && before <= 1e-6 * size && qp.exponent == 2.0 && polish(qp, lambda, w) {
+        let mut accepted = newton && line_search::<J>(qp, lambda, w, &mut q, &mut res, &mut size);
+        if accepted && res > 0.5 * before && before <= 1e-6 * size && qp.exponent == 2.0 && polish::<J>(qp, lambda, w) {
             // Stalled at a degenerate optimum (a muscle at its bound with a zero multiplier):
             // the exact solution of the active set, checked against the KKT conditions.
             return (Status::Optimal, it + 1);
@@ -468,11 +575,11 @@ pub fn solve(qp: &mut Qp, lambda: &mut [f64], w: &mut Work) -> (Status, usize) {
             for r in 0..j {
                 w.step[r] = w.g[r] / w.pre[r];
             }
-            accepted = line_search(qp, lambda, w, &mut q, &mut res, &mut size);
+            accepted = line_search::<J>(qp, lambda, w, &mut q, &mut res, &mut size);
         }
         if !accepted {
             // No ascent left at the precision of the dual.
-            let infeasible = qp.certifies_infeasible(&w.g);
+            let infeasible = qp.certifies_infeasible::<J>(&w.g);
             return (if infeasible { Status::Infeasible } else { Status::MaxIterations }, it + 1);
         }
     }
@@ -484,69 +591,68 @@ pub fn solve(qp: &mut Qp, lambda: &mut [f64], w: &mut Work) -> (Status, usize) {
 /// (A_F C_F A_Fᵀ) λ = b − A_fixed x_fixed), written to `w.x` and λ if it satisfies the KKT
 /// conditions: the free variables within their bounds, and each bound variable's multiplier
 /// s_i of the right sign (to rounding). Returns whether it did.
-fn polish(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> bool {
-    let (j, v, m) = (qp.rows, qp.vars, qp.muscles);
+fn polish<const J: usize>(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> bool {
+    let (j, v, m) = (dim::<J>(qp.rows), qp.vars, qp.muscles);
     let free = |i: usize, x: f64| i >= m || (x > 0.0 && x < qp.scale[i]);
-    // The right-hand side of the free variables, and their matrix.
-    for r in 0..j {
-        let mut b = qp.b[r];
-        for i in 0..v {
-            if !free(i, w.x[i]) {
-                b -= qp.a[r * v + i] * w.x[i];
-            }
-        }
-        w.step[r] = b;
-        for r2 in 0..=r {
-            let mut k = 0.0;
-            for i in 0..v {
-                if free(i, w.x[i]) {
-                    k += qp.a[r * v + i] * w.curv[i] * qp.a[r2 * v + i];
-                }
-            }
-            w.k[r * j + r2] = k;
-            w.k[r2 * j + r] = k;
-        }
-    }
-    if !cholesky(&mut w.k, j) {
-        return false;
-    }
-    cholesky_solve(&w.k, j, &mut w.step);
-    let tol = 1e-9;
-    let mut x = std::mem::take(&mut w.trial);
-    x.clear();
-    for i in 0..v {
-        let s: f64 = (0..j).map(|r| qp.a[r * v + i] * w.step[r]).sum();
+    // The right-hand side of the free variables, and their matrix (lower triangle).
+    w.step[..j].copy_from_slice(&qp.b[..j]);
+    let k = &mut w.k[..j * j];
+    k.fill(0.0);
+    for (i, col) in qp.at[..j * v].chunks_exact(j).enumerate() {
         let xi = w.x[i];
         if free(i, xi) {
-            let y = s * w.curv[i];
-            if i < m && !(y >= -tol * qp.scale[i] && y <= qp.scale[i] * (1.0 + tol)) {
-                w.trial = x;
-                return false;
-            }
-            x.push(if i < m { y.clamp(0.0, qp.scale[i]) } else { y });
+            rank_one::<J>(k, col, qp.curv[i]);
         } else {
-            // At 0: s ≤ 0 (the cost's slope there); at F_max: s ≥ F_max / curv (its slope).
-            let scale = (qp.scale[i] / w.curv[i]).abs();
-            let ok = if xi <= 0.0 { s <= tol * scale } else { s >= scale * (1.0 - tol) };
-            if !ok {
-                w.trial = x;
-                return false;
+            for r in 0..j {
+                w.step[r] -= col[r] * xi;
             }
-            x.push(xi);
         }
     }
-    w.x[..v].copy_from_slice(&x);
-    lambda.copy_from_slice(&w.step[..j]);
-    w.trial = x;
-    w.trial.resize(j, 0.0);
+    if !cholesky::<J>(k, j) {
+        return false;
+    }
+    cholesky_solve::<J>(&w.k, j, &mut w.step);
+    let tol = 1e-9;
+    for (i, col) in qp.at[..j * v].chunks_exact(j).enumerate() {
+        let s: f64 = (0..j).map(|r| col[r] * w.step[r]).sum();
+        let xi = w.x[i];
+        w.free[i] = if free(i, xi) {
+            let y = s * qp.curv[i];
+            if i < m && !(y >= -tol * qp.scale[i] && y <= qp.scale[i] * (1.0 + tol)) {
+                return false;
+            }
+            if i < m {
+                y.clamp(0.0, qp.scale[i])
+            } else {
+                y
+            }
+        } else {
+            // At 0: s ≤ 0 (the cost's slope there); at F_max: s ≥ F_max / curv (its slope).
+            let scale = (qp.scale[i] / qp.curv[i]).abs();
+            let ok = if xi <= 0.0 { s <= tol * scale } else { s >= scale * (1.0 - tol) };
+            if !ok {
+                return false;
+            }
+            xi
+        };
+    }
+    w.x[..v].copy_from_slice(&w.free[..v]);
+    lambda[..j].copy_from_slice(&w.step[..j]);
     true
 }
 
 /// Backtracking along `w.step` on the (concave) dual: accept the first t with sufficient
 /// ascent, updating λ, x(λ), the residual `w.g` and the dual value `q`; false (with `w.x`
 /// that of λ again) if none is found.
-fn line_search(qp: &Qp, lambda: &mut [f64], w: &mut Work, q: &mut f64, res: &mut f64, size: &mut f64) -> bool {
-    let j = qp.rows;
+fn line_search<const J: usize>(
+    qp: &Qp,
+    lambda: &mut [f64],
+    w: &mut Work,
+    q: &mut f64,
+    res: &mut f64,
+    size: &mut f64,
+) -> bool {
+    let j = dim::<J>(qp.rows);
     let slope: f64 = (0..j).map(|r| w.g[r] * w.step[r]).sum();
     if slope.is_nan() || slope <= 0.0 {
         return false;
@@ -557,7 +663,7 @@ fn line_search(qp: &Qp, lambda: &mut [f64], w: &mut Work, q: &mut f64, res: &mut
             w.trial[r] = lambda[r] + t * w.step[r];
         }
         let trial = std::mem::take(&mut w.trial);
-        let (qt, rt, st) = qp.primal(&trial, w);
+        let (qt, rt, st) = qp.primal::<J, true>(&trial, w);
         w.trial = trial;
         // The full step is also taken when it shrinks the residual (the dual's gradient)
         // without lowering the dual beyond its rounding: near the optimum the dual's values
@@ -565,7 +671,7 @@ fn line_search(qp: &Qp, lambda: &mut [f64], w: &mut Work, q: &mut f64, res: &mut
         // point from a worse one.
         let shrinks = attempt == 0 && qt >= *q - 64.0 * f64::EPSILON * q.abs().max(qt.abs()) && rt <= 0.5 * *res;
         if shrinks || qt >= *q + 1e-4 * t * slope {
-            lambda.copy_from_slice(&w.trial);
+            lambda[..j].copy_from_slice(&w.trial[..j]);
             std::mem::swap(&mut w.g, &mut w.gt);
             (*q, *res, *size) = (qt, rt, st);
             return true;
@@ -573,13 +679,26 @@ fn line_search(qp: &Qp, lambda: &mut [f64], w: &mut Work, q: &mut f64, res: &mut
         t *= 0.5;
     }
     // x(λ) must stay that of λ.
-    qp.primal(lambda, w);
+    qp.primal::<J, true>(lambda, w);
     false
 }
 
-/// In-place Cholesky of a small SPD matrix (row-major, lower triangle); false if a pivot is
-/// not positive.
-fn cholesky(a: &mut [f64], n: usize) -> bool {
+/// K += c · col colᵀ on the lower triangle of K (J × J, row-major), the only part read.
+#[inline(always)]
+fn rank_one<const J: usize>(k: &mut [f64], col: &[f64], c: f64) {
+    let j = dim::<J>(col.len());
+    for r1 in 0..j {
+        let c = col[r1] * c;
+        for r2 in 0..=r1 {
+            k[r1 * j + r2] += c * col[r2];
+        }
+    }
+}
+
+/// In-place Cholesky of a small SPD matrix (row-major, lower triangle read and written);
+/// false if a pivot is not positive.
+fn cholesky<const J: usize>(a: &mut [f64], n: usize) -> bool {
+    let n = dim::<J>(n);
     for k in 0..n {
         let mut s = a[k * n + k];
         for p in 0..k {
@@ -601,7 +720,8 @@ fn cholesky(a: &mut [f64], n: usize) -> bool {
     true
 }
 
-fn cholesky_solve(a: &[f64], n: usize, b: &mut [f64]) {
+fn cholesky_solve<const J: usize>(a: &[f64], n: usize, b: &mut [f64]) {
+    let n = dim::<J>(n);
     for i in 0..n {
         let mut x = b[i];
         for p in 0..i {
@@ -682,16 +802,32 @@ pub fn static_optimization_into(
     let scratch = || Scratch {
         tau: vec![0.0; CHUNK * n],
         arms: vec![0.0; CHUNK * n * m],
-        qp: Qp {
-            rows: nj,
-            vars,
-            muscles: m,
-            a: vec![0.0; nj * vars],
-            at: vec![0.0; nj * vars],
-            b: vec![0.0; nj],
-            weight: pr.weights.iter().copied().chain(std::iter::repeat_n(1.0, vars - m)).collect(),
-            scale: vec![0.0; vars],
-            exponent: pr.exponent,
+        qp: {
+            let mut qp = Qp {
+                rows: nj,
+                vars,
+                muscles: m,
+                // The reserves' columns are unit vectors, set once.
+                at: (0..nj * vars)
+                    .map(|e| if e >= nj * m && (e - nj * m) % (nj + 1) == 0 { 1.0 } else { 0.0 })
+                    .collect(),
+                b: vec![0.0; nj],
+                weight: pr.weights.iter().copied().chain(std::iter::repeat_n(1.0, vars - m)).collect(),
+                // F_max of the model or of the call (NaN when given per sample, and set per
+                // sample), then the reserves' ρ.
+                scale: pr
+                    .model_max
+                    .iter()
+                    .copied()
+                    .chain(pr.reserves.iter().flat_map(|rho| pr.joints.iter().map(|&k| rho[k - 1])))
+                    .collect(),
+                exponent: pr.exponent,
+                curv: Vec::new(),
+                colmax: Vec::new(),
+            };
+            qp.curvatures();
+            qp.column_sizes();
+            qp
         },
         work: Work::default(),
         lambda: vec![0.0; nj],
@@ -704,6 +840,7 @@ pub fn static_optimization_into(
             // Each chunk starts cold, so that the results do not depend on how the batch is
             // shared among threads.
             sc.lambda.fill(0.0);
+            sc.work.forget();
             let s1 = (s0 + CHUNK).min(b);
             let k = s1 - s0;
             let window = inputs.window(chain, s0, s1);
@@ -757,35 +894,29 @@ fn solve_sample(
     let tau = &tau[l * n..(l + 1) * n];
     let arms = &arms[l * n * m..(l + 1) * n * m];
     let mut finite = tau.iter().all(|x| x.is_finite());
+    qp.colmax[..m].fill(0.0);
     for (i, &k) in pr.joints.iter().enumerate() {
         qp.b[i] = tau[k - 1];
-        for mi in 0..m {
-            let x = arms[(k - 1) * m + mi];
+        let row = &arms[(k - 1) * m..k * m];
+        for (mi, &x) in row.iter().enumerate() {
             finite &= x.is_finite();
-            qp.a[i * v + mi] = x;
-        }
-        if v > m {
-            for r in 0..nj {
-                qp.a[i * v + m + r] = if r == i { 1.0 } else { 0.0 };
-            }
+            qp.at[mi * nj + i] = x;
+            qp.colmax[mi] = qp.colmax[mi].max(x.abs());
         }
     }
-    for mi in 0..m {
-        qp.scale[mi] = match pr.max_forces {
-            MaxForces::PerSample(f) => f[s * m + mi],
-            _ => pr.model_max[mi],
-        };
-        finite &= qp.scale[mi].is_finite();
-    }
-    if let Some(rho) = pr.reserves {
-        for (i, &k) in pr.joints.iter().enumerate() {
-            qp.scale[m + i] = rho[k - 1];
+    if let MaxForces::PerSample(f) = pr.max_forces {
+        // The bounds of this sample (the others are set once per worker).
+        qp.scale[..m].copy_from_slice(&f[s * m..(s + 1) * m]);
+        finite &= qp.scale[..m].iter().all(|x| x.is_finite());
+        if finite {
+            qp.curvatures();
         }
     }
     let (status, iterations) = if finite {
         warm.copy_from_slice(lambda);
         let (st, it) = solve(qp, lambda, work);
         if st != Status::Optimal {
+            work.forget();
             // The next sample starts from the last good multipliers.
             lambda.copy_from_slice(warm);
             if !lambda.iter().all(|x| x.is_finite()) {
