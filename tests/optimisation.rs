@@ -45,8 +45,16 @@ fn enumerate(p: &Plain) -> Option<DVector<f64>> {
         let af = DMatrix::from_fn(j, free.len(), |r, c| p.a[(r, free[c])]);
         let hinv = DMatrix::from_diagonal(&DVector::from_iterator(free.len(), free.iter().map(|&i| 1.0 / p.h[i])));
         let k = &af * &hinv * af.transpose();
-        let Ok(lambda) = k.clone().pseudo_inverse(1e-12 * k.norm().max(1e-300)) else { continue };
-        let lambda = lambda * &rhs;
+        // Cholesky where K is definite (nalgebra's SVD was seen to return an inaccurate
+        // pseudo-inverse of a definite 3 × 3 K spanning six orders of magnitude), the
+        // pseudo-inverse where it is singular.
+        let lambda = match k.clone().cholesky() {
+            Some(c) => c.solve(&rhs),
+            None => {
+                let Ok(pinv) = k.clone().pseudo_inverse(1e-12 * k.norm().max(1e-300)) else { continue };
+                pinv * &rhs
+            }
+        };
         let xf = &hinv * af.transpose() * &lambda;
         for (c, &i) in free.iter().enumerate() {
             x[i] = xf[c];
@@ -60,7 +68,9 @@ fn enumerate(p: &Plain) -> Option<DVector<f64>> {
         let ok = (0..m).all(|i| match state[i] {
             0 => s[i] <= tol,
             2 => s[i] >= p.h[i] * p.upper[i] - tol,
-            _ => x[i] >= -1e-12 * p.upper[i] && x[i] <= p.upper[i] * (1.0 + 1e-12),
+            // To the same 1e-9 as the signs: a muscle at its kink (zero force and zero
+            // multiplier) is free with a force of rounding size, of either sign.
+            _ => x[i] >= -1e-9 * p.upper[i] && x[i] <= p.upper[i] * (1.0 + 1e-9),
         });
         if ok {
             let cost: f64 = (0..v).map(|i| 0.5 * p.h[i] * x[i] * x[i]).sum();
@@ -150,7 +160,7 @@ proptest! {
                     }
                 }
                 None => {
-                    prop_assert!(!with_reserves);
+                    prop_assert!(!with_reserves, "no optimum found with reserves; the solver's status {}", status);
                     prop_assert_eq!(status, Status::Infeasible as u8 as f64, "sample {}", s);
                     prop_assert!(so.muscle_forces[s * m..(s + 1) * m].iter().all(|x| x.is_nan()));
                 }
@@ -213,7 +223,9 @@ proptest! {
                 continue;
             }
             let g = DVector::from_iterator(free.len(), free.iter().map(|&i| grad(i)));
-            let lambda = af.svd(true, true).solve(&g, 1e-14).unwrap();
+            // Least squares by the normal equations (the columns are well conditioned, as
+            // checked above): nalgebra's SVD solve was seen off by 1e-6 here.
+            let lambda = (af.transpose() * &af).cholesky().unwrap().solve(&(af.transpose() * &g));
             let cost = |i: usize, x: f64| weights[i] * (x / fmax[i]).powf(p);
             let primal: f64 = (0..m).map(|i| cost(i, f[i])).sum();
             let mut dual: f64 = joints.iter().enumerate().map(|(r, &k)| lambda[r] * so.joint_torque[s * n + k - 1]).sum();
@@ -224,7 +236,151 @@ proptest! {
             }
             prop_assert!((primal - so.objective[s]).abs() <= 1e-12 * primal.max(1e-300), "objective output");
             // |gap|: the dual exceeds the cost only by the rounding of the equality residual.
-            prop_assert!((primal - dual).abs() <= 1e-7 * primal.abs().max(1e-12), "duality gap {} for cost {}", primal - dual, primal);
+            prop_assert!((primal - dual).abs() <= 1e-7 * primal.abs().max(1e-12), "duality gap {} for cost {} ", primal - dual, primal);
+        }
+    }
+}
+
+/// The p = 1 optimal cost by enumeration: every muscle at 0, at F_max or free; a free
+/// muscle's stationarity is (Aᵀλ)_m = w_m / F_max,m (its cost has no curvature), a reserve's
+/// r_k = ρ_k² λ_k / 2; the resulting linear system (free forces and λ) solved and kept
+/// when it holds, the free forces are within their bounds and each bound muscle's multiplier
+/// has the right sign. Every such point is optimal (the problem is convex); the least cost
+/// among them is returned, None if there is none (infeasible).
+fn enumerate_linear(p: &Plain, weights: &[f64], rho: Option<&[f64]>) -> Option<f64> {
+    let (j, m) = (p.a.nrows(), p.muscles);
+    let c: Vec<f64> = (0..m).map(|i| weights[i] / p.upper[i]).collect();
+    let mut best: Option<f64> = None;
+    for code in 0..3usize.pow(m as u32) {
+        let state: Vec<usize> = (0..m).map(|i| code / 3usize.pow(i as u32) % 3).collect();
+        let free: Vec<usize> = (0..m).filter(|&i| state[i] == 1).collect();
+        let nf = free.len();
+        let mut rhs = p.b.clone();
+        for i in 0..m {
+            if state[i] == 2 {
+                for r in 0..j {
+                    rhs[r] -= p.a[(r, i)] * p.upper[i];
+                }
+            }
+        }
+        // Unknowns (F_free, λ): A_F F_F + D λ = rhs and A_Fᵀ λ = c_F.
+        let mut big = DMatrix::zeros(j + nf, nf + j);
+        let mut z = DVector::zeros(j + nf);
+        for r in 0..j {
+            for (col, &i) in free.iter().enumerate() {
+                big[(r, col)] = p.a[(r, i)];
+                big[(j + col, nf + r)] = p.a[(r, i)];
+            }
+            if let Some(rho) = rho {
+                big[(r, nf + r)] = 0.5 * rho[r] * rho[r];
+            }
+            z[r] = rhs[r];
+        }
+        for (col, &i) in free.iter().enumerate() {
+            z[j + col] = c[i];
+        }
+        // LU with full pivoting first: nalgebra's SVD was seen to solve such systems
+        // (condition ~10⁶) to 1e-8 only; the SVD where the system is singular.
+        let sol = match big.clone().full_piv_lu().solve(&z) {
+            Some(sol) => sol,
+            None => {
+                let Ok(sol) = big.clone().svd(true, true).solve(&z, 1e-13) else { continue };
+                sol
+            }
+        };
+        if (&big * &sol - &z).amax() > 1e-9 * (1.0 + z.amax()) {
+            continue;
+        }
+        let lambda = sol.rows(nf, j).clone_owned();
+        let s = p.a.transpose() * &lambda;
+        let tol = 1e-9 * (1.0 + c.iter().fold(0.0f64, |a, b| a.max(*b)));
+        let mut f = vec![0.0; m];
+        let mut ok = true;
+        for i in 0..m {
+            match state[i] {
+                0 => ok &= s[i] <= c[i] + tol,
+                2 => {
+                    ok &= s[i] >= c[i] - tol;
+                    f[i] = p.upper[i];
+                }
+                _ => {}
+            }
+        }
+        for (col, &i) in free.iter().enumerate() {
+            f[i] = sol[col];
+            ok &= f[i] >= -1e-9 * p.upper[i] && f[i] <= p.upper[i] * (1.0 + 1e-9);
+        }
+        if !ok {
+            continue;
+        }
+        let mut cost: f64 = (0..m).map(|i| c[i] * f[i]).sum();
+        if let Some(rho) = rho {
+            cost += (0..j).map(|r| 0.25 * rho[r] * rho[r] * lambda[r] * lambda[r]).sum::<f64>();
+        }
+        if best.is_none_or(|b| cost < b) {
+            best = Some(cost);
+        }
+    }
+    best
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// p = 1 (a linear cost; with reserves, linear plus quadratic): every optimal sample
+    /// meets the equalities and the bounds and has the enumerated optimal cost; a sample the
+    /// enumeration finds infeasible is reported infeasible.
+    #[test]
+    fn linear_cost_is_the_enumerated_optimum(case in arb_case(3, 3), seed in 0u64..1000, with_reserves in any::<bool>()) {
+        let ch = &case.chain;
+        let (n, m) = (ch.n_links(), ch.n_muscles());
+        prop_assume!((1..=5).contains(&m));
+        let (fmax, joints) = setup(&case, seed);
+        prop_assume!(!joints.is_empty());
+        let thdd: Vec<f64> = case.theta_ddot.iter().map(|x| x * 0.05).collect();
+        let thd: Vec<f64> = case.theta_dot.iter().map(|x| x * 0.2).collect();
+        let inputs = Inputs::new(&case.theta, &thd, &thdd);
+        let weights: Vec<f64> = (0..m).map(|i| 0.5 + (i % 3) as f64).collect();
+        let reserves = vec![5.0 + (seed % 20) as f64; n];
+        let arms = moment_arms(ch, &case.theta, seq());
+        prop_assume!(arms.is_ok());
+        let arms = arms.unwrap();
+        let settings = Settings {
+            exponent: 1.0,
+            weights: Some(&weights),
+            max_forces: MaxForces::PerMuscle(&fmax),
+            reserves: with_reserves.then_some(reserves.as_slice()),
+            moment_arms: Some(&arms),
+            joints: Some(&joints),
+            parallelism: seq(),
+        };
+        let so = static_optimization(ch, &inputs, &settings).unwrap();
+        let nj = joints.len();
+        for s in 0..case.n_samples {
+            let a = DMatrix::from_fn(nj, m, |r, c| arms[(s * n + joints[r] - 1) * m + c]);
+            let b = DVector::from_iterator(nj, joints.iter().map(|&k| so.joint_torque[s * n + k - 1]));
+            let plain = Plain { a, b, h: vec![], upper: fmax.clone(), muscles: m };
+            let rho: Vec<f64> = joints.iter().map(|&k| reserves[k - 1]).collect();
+            let want = enumerate_linear(&plain, &weights, with_reserves.then_some(rho.as_slice()));
+            let status = so.status[s];
+            match want {
+                Some(want) => {
+                    prop_assert_eq!(status, Status::Optimal as u8 as f64, "sample {}: not optimal ({} iterations)", s, so.iterations[s]);
+                    prop_assert!((so.objective[s] - want).abs() <= 1e-9 * want.abs().max(1e-9), "objective {} vs {}", so.objective[s], want);
+                    for (r, &k) in joints.iter().enumerate() {
+                        let f: f64 = (0..m).map(|i| plain.a[(r, i)] * so.muscle_forces[s * m + i]).sum();
+                        let res = f + so.reserve_torque[s * n + k - 1] - so.joint_torque[s * n + k - 1];
+                        prop_assert!(res.abs() <= 1e-9, "residual {} at joint {}", res, k);
+                    }
+                    for i in 0..m {
+                        prop_assert!((0.0..=fmax[i]).contains(&so.muscle_forces[s * m + i]));
+                    }
+                }
+                None => {
+                    prop_assert!(!with_reserves, "no optimum found with reserves; the solver's status {}", status);
+                    prop_assert_eq!(status, Status::Infeasible as u8 as f64, "sample {}", s);
+                }
+            }
         }
     }
 }
@@ -450,8 +606,8 @@ fn bad_settings_are_typed_errors() {
     let only = [1];
     let ok = static_optimization(&chain, &inputs, &Settings { joints: Some(&only), ..s }).unwrap();
     assert_eq!(ok.status, vec![0.0]);
-    let e = static_optimization(&chain, &inputs, &Settings { exponent: 1.0, ..s }).unwrap_err();
-    assert!(e.to_string().starts_with("exponent: expected a finite number > 1"), "{e}");
+    let e = static_optimization(&chain, &inputs, &Settings { exponent: 0.5, ..s }).unwrap_err();
+    assert!(e.to_string().starts_with("exponent: expected a finite number >= 1"), "{e}");
     let bad = [-3.0];
     let e =
         static_optimization(&chain, &inputs, &Settings { max_forces: MaxForces::PerMuscle(&bad), ..s }).unwrap_err();

@@ -80,6 +80,40 @@ def test_quadratic_cost_agrees_with_quadprog(seed: int) -> None:
         assert np.abs(residual).max() <= 1e-9, residual
 
 
+@pytest.mark.parametrize("seed", range(30))
+def test_linear_cost_agrees_with_highs(seed: int) -> None:
+    """p = 1 without reserves is a linear programme: scipy's linprog (HiGHS) gives the optimal
+    cost; the optimum need not be unique, so the forces are checked for feasibility and cost."""
+    from scipy.optimize import linprog  # type: ignore[import-untyped]
+
+    chain, s, fmax, joints, rng = problem(seed)
+    if not joints:
+        pytest.skip("no joint is spanned")
+    m = len(fmax)
+    weights = rng.uniform(0.5, 2.0, m)
+    arms = chain.moment_arms(s.theta).copy()
+    if m >= 2 and seed % 3 == 0:
+        arms[..., -1] = arms[..., 0]  # a tie: two muscles with the same moment arms
+    so = chain.static_optimization(
+        s.theta, s.theta_dot, s.theta_ddot, max_forces=fmax, weights=weights, exponent=1.0,
+        moment_arms=arms, joints=joints,
+    )
+    rows = [k - 1 for k in joints]
+    for i in range(len(s.theta)):
+        r, tau = arms[i][rows], so.joint_torque[i][rows]
+        lp = linprog(weights / fmax, A_eq=r, b_eq=tau, bounds=list(zip(np.zeros(m), fmax)), method="highs")
+        if lp.status == 2:  # infeasible
+            assert so.status[i] == "infeasible", (seed, i, so.status[i])
+            continue
+        assert lp.status == 0, lp.message
+        assert so.status[i] == "optimal", (seed, i, so.status[i])
+        assert so.objective[i] == pytest.approx(lp.fun, rel=1e-9, abs=1e-12)
+        f = so.muscle_forces[i]
+        assert (f >= 0).all() and (f <= fmax).all()
+        assert np.abs(r @ f - tau).max() <= 1e-9
+        assert so.objective[i] == pytest.approx(float(weights @ (f / fmax)), rel=1e-12)
+
+
 @pytest.mark.parametrize("seed", range(8))
 @pytest.mark.parametrize("p", [1.5, 3.0])
 def test_other_exponents_agree_with_scipy(seed: int, p: float) -> None:
@@ -152,8 +186,8 @@ def test_errors_name_the_argument() -> None:
         chain.static_optimization(s.theta, s.theta_dot, s.theta_ddot)
     with pytest.raises(jl.ShapeError, match="^max_forces: "):
         chain.static_optimization(s.theta, s.theta_dot, s.theta_ddot, max_forces=fmax[:-1] if len(fmax) > 1 else [1.0, 2.0])
-    with pytest.raises(jl.InputError, match="exponent: expected a finite number > 1"):
-        chain.static_optimization(s.theta, s.theta_dot, s.theta_ddot, max_forces=fmax, exponent=1.0)
+    with pytest.raises(jl.InputError, match="exponent: expected a finite number >= 1"):
+        chain.static_optimization(s.theta, s.theta_dot, s.theta_ddot, max_forces=fmax, exponent=0.5)
     with pytest.raises(jl.ModelError, match="max_force"):
         jl.Muscle("m", ("base", (0, 0)), (1, (0.1, 0)), max_force=-1.0)
     lonely = jl.Chain(

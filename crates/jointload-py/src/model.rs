@@ -1010,7 +1010,9 @@ impl PyChain {
     /// chain's moment arms (moment_arms), or moment_arms= (..., n, M) given (e.g. exported from
     /// OpenSim for muscles with via points and wrapping). max_forces: None (every muscle's
     /// max_force), (M,) or (..., M) per sample (force-length-velocity scaling is the caller's).
-    /// exponent: p > 1 (2: a strictly convex QP, solved exactly). weights: None or (M,) > 0.
+    /// exponent: p >= 1 (2: a strictly convex QP, solved exactly; 1: a linear cost, solved by
+    /// proximal steps and then exactly on the active set they reach; when several force sets
+    /// cost the same, one of them). weights: None or (M,) > 0.
     /// reserves: None (no reserve actuators), a scalar or (n,) optimal torques rho_k > 0, N m.
     ///
     /// The solver works on the dual (one multiplier per joint): Newton's method with a line
