@@ -37,7 +37,10 @@ contributions=True, the exact share of each source in them: the quadriceps again
 hamstrings' co-contraction, the weight of the shank and foot, the ankle weight and the motion
 (the shank's angular acceleration and velocity). The demo prints the largest shares of the
 tibiofemoral compression and shear at a few knee angles, and plots the shear's shares over the
-motion (with matplotlib; ``python -m jointload demo --plot PATH``).
+motion (with matplotlib; ``python -m jointload demo --plot PATH``). Last, it estimates the
+three muscles' forces by static optimisation (p = 2) instead of taking the measured
+co-contraction, and compares the hamstrings' forces and the shear: the quadratic cost never
+co-contracts, which is a modelling choice the user should see.
 """
 
 from __future__ import annotations
@@ -59,6 +62,9 @@ LEG_LENGTH_PER_STATURE = 0.246
 # Rajagopal et al. (2015): maximal isometric forces, N.
 BICEPS_FEMORIS_LONG_HEAD_MAX = 1313.0
 SEMIMEMBRANOSUS_MAX = 2201.0
+# Rajagopal et al. (2015): the quadriceps' heads, whose common tendon is the patellar one:
+# rectus femoris 2192 N, vastus lateralis 5149 N, vastus medialis 2748 N, intermedius 1697 N.
+QUADRICEPS_MAX = 2192.0 + 5149.0 + 2748.0 + 1697.0
 # Biscarini et al. (2014): co-contraction in leg extension at 30 % 1RM, fraction of MVIC.
 BICEPS_FEMORIS_ACTIVATION = 0.09
 SEMIMEMBRANOSUS_ACTIVATION = 0.25
@@ -289,10 +295,69 @@ def write_shear_plot(r: LegExtension, path: str) -> str:
     return path
 
 
+@dataclass
+class Estimated:
+    """The leg extension with muscle forces from static optimisation (p = 2) instead of the
+    measured co-contraction, at the times `t`."""
+
+    t: NDArray[np.float64]
+    knee_flexion: NDArray[np.float64]
+    muscle_forces: NDArray[np.float64]  # (N, 3): quadriceps, biceps femoris, semimembranosus
+    shear: NDArray[np.float64]
+    compression: NDArray[np.float64]
+    status: NDArray[np.str_]
+
+
+def leg_extension_estimated(
+    body_mass: float = 75.0, stature: float = 1.75, load_mass: float = 15.0, t: NDArray[np.float64] | None = None
+) -> Estimated:
+    """The same motion and load, the three muscles' forces estimated by static optimisation
+    (the sum of squared activations, F_max from Rajagopal et al. 2015), then the knee load from
+    them. The quadratic cost never activates an antagonist, so the hamstrings carry nothing
+    and the quadriceps' shear is not offset."""
+    chain = leg_extension_chain(body_mass, stature)
+    t, theta, theta_dot, theta_ddot = knee_trajectory(301, t=t)
+    length = chain.links[0].length
+    th, thd, thdd = theta[:, 0], theta_dot[:, 0], theta_ddot[:, 0]
+    u = np.stack([np.cos(th), np.sin(th)], axis=-1)
+    w = np.stack([-np.sin(th), np.cos(th)], axis=-1)
+    a_ankle = length * (thdd[:, None] * w - (thd**2)[:, None] * u)
+    contact_forces = (load_mass * (np.asarray(chain.gravity) - a_ankle))[:, None, :]
+    fmax = [QUADRICEPS_MAX, BICEPS_FEMORIS_LONG_HEAD_MAX, SEMIMEMBRANOSUS_MAX]
+    so = chain.static_optimization(theta, theta_dot, theta_ddot, contact_forces=contact_forces, max_forces=fmax)
+    res = chain.inverse_dynamics(
+        theta, theta_dot, theta_ddot, contact_forces=contact_forces, muscle_forces=so.muscle_forces
+    )
+    on_tibia = res.joint_force_in_link_frame(on="distal")
+    return Estimated(
+        t=t,
+        knee_flexion=-theta[:, 0],
+        muscle_forces=so.muscle_forces,
+        shear=on_tibia[:, 0, 1],
+        compression=on_tibia[:, 0, 0],
+        status=so.status,
+    )
+
+
+def format_estimated(measured: LegExtension, estimated: Estimated) -> str:
+    """Measured co-contraction against static optimisation, sample by sample."""
+    lines = [f"{'knee flexion':>12} {'hamstrings (measured / SO)':>27} {'shear (measured / SO)':>22}"]
+    for i in range(len(estimated.t)):
+        ham_m = measured.muscle_forces[i, 1:].sum()
+        ham_e = estimated.muscle_forces[i, 1:].sum()
+        lines.append(
+            f"{np.degrees(estimated.knee_flexion[i]):10.0f} deg {ham_m:14.0f} / {ham_e:.0f} N "
+            f"{measured.shear[i]:11.0f} / {estimated.shear[i]:.0f} N"
+        )
+    return "\n".join(lines)
+
+
 def report(body_mass: float = 75.0, stature: float = 1.75, load_mass: float = 15.0) -> str:
     """The demo's printed text."""
     r = leg_extension(body_mass, stature, load_mass)
-    at = leg_extension(body_mass, stature, load_mass, t=np.array([extension_time(a) for a in SHARE_ANGLES]))
+    times = np.array([extension_time(a) for a in SHARE_ANGLES])
+    at = leg_extension(body_mass, stature, load_mass, t=times)
+    estimated = leg_extension_estimated(body_mass, stature, load_mass, t=times)
     chain = leg_extension_chain(body_mass, stature)
     shank = chain.links[0]
     bf, sm = r.muscle_forces[0, 1], r.muscle_forces[0, 2]
@@ -322,5 +387,12 @@ def report(body_mass: float = 75.0, stature: float = 1.75, load_mass: float = 15
             "the co-contracting hamstrings push the shear the other way (> 0). The weights of the",
             "shank and of the ankle weight, and the shank's motion, make up the rest; the shares add",
             "up to the totals exactly (a share is what the load would be with that source alone).",
+            "",
+            "Muscle forces by static optimisation instead (chain.static_optimization, p = 2, F_max:",
+            f"quadriceps {QUADRICEPS_MAX:.0f} N, the four heads; hamstrings as above; Rajagopal et al. 2015):",
+            format_estimated(at, estimated),
+            "The sum of squared activations never co-contracts: the hamstrings carry nothing and the",
+            "shear is the quadriceps' alone. The measured co-contraction is a modelling input this",
+            "cost cannot produce; give it as muscle_forces, as above, when it matters.",
         ]
     )

@@ -698,6 +698,23 @@ def test_demo_quadriceps_tension_balances_the_knee_torque() -> None:
     assert 0.02 < r.quadriceps_moment_arm[0] < 0.035 and 0.045 < r.quadriceps_moment_arm[150] < 0.06
 
 
+def test_demo_static_optimisation_is_the_quadriceps_alone() -> None:
+    """Oracle: with an extension torque to produce and the hamstrings its antagonists, the
+    least sum of squared activations uses the quadriceps alone, F = tau / r (its moment arm
+    from the demo's unit-tension probe), and the knee load is that of those tensions."""
+    from jointload.demo import SHARE_ANGLES, extension_time, leg_extension, leg_extension_estimated
+
+    t = np.array([extension_time(a) for a in SHARE_ANGLES])
+    est = leg_extension_estimated(t=t)
+    measured = leg_extension(t=t)
+    assert (est.status == "optimal").all()
+    assert (est.muscle_forces[:, 1:] == 0.0).all()
+    # The knee torque the motion requires (joint_torque: no muscle enters it), all extension.
+    required = measured.knee_torque
+    assert (required > 0).all()
+    np.testing.assert_allclose(est.muscle_forces[:, 0], required / measured.quadriceps_moment_arm, rtol=1e-9)
+
+
 def test_stub_matches_the_native_module() -> None:
     out = subprocess.run(
         [sys.executable, "-m", "mypy.stubtest", "jointload._jointload"], capture_output=True, text=True, timeout=300
