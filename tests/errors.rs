@@ -293,3 +293,50 @@ fn a_sample_whose_outputs_overflow_is_wholly_nan() {
     assert!(r.theta_ddot_contributions[..per].iter().all(|x| x.is_finite()));
     assert!(r.theta_ddot_contributions[per..].iter().all(|x| x.is_nan()));
 }
+
+/// Named joints: a joint's name and its link's name both mean the joint; names are unique
+/// among the joints and cannot be another link's; they survive JSON, and a link without one
+/// is written as before (no `joint` key).
+#[test]
+fn named_joints_resolve_and_are_checked() {
+    let mut spec = two_links();
+    spec.links[0] = spec.links[0].clone().with_joint("hip");
+    spec.links[1] = spec.links[1].clone().with_joint("knee");
+    let chain = Chain::new(spec.clone()).unwrap();
+    assert_eq!(chain.joint_names(), vec!["hip", "knee"]);
+    assert_eq!(chain.joint_index("joints", "knee"), Ok(2));
+    assert_eq!(chain.joint_index("joints", "shank"), Ok(2));
+    assert_eq!(chain.joint_index("joints", "hip"), Ok(1));
+    let e = chain.joint_index("joints", "ankle").unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "joints: expected a joint number in 1..=2, a joint name in [\"hip\", \"knee\"] or a link name in \
+         [\"thigh\", \"shank\"] (link k: joint k), found \"ankle\""
+    );
+    let json = serde_json::to_string(&spec).unwrap();
+    assert!(json.contains("\"joint\":\"knee\""), "{json}");
+    let back: ChainSpec = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, spec);
+    let plain = serde_json::to_string(&two_links()).unwrap();
+    assert!(!plain.contains("joint"), "{plain}");
+
+    let e = model_error(|s| {
+        s.links[0].joint = Some("knee".into());
+        s.links[1].joint = Some("knee".into());
+    });
+    assert_eq!(e, Error::DuplicateName { kind: "joints", name: "knee".into(), first: 0, second: 1 });
+    // Joint 1 named "shank" while the shank's joint is the knee: "shank" would mean two
+    // joints (the hip by its name, the knee by its link).
+    let e = model_error(|s| {
+        s.links[0].joint = Some("shank".into());
+        s.links[1].joint = Some("knee".into());
+    });
+    assert_eq!(e, Error::DuplicateName { kind: "joints and links", name: "shank".into(), first: 1, second: 0 });
+    // A link without a joint name: its name is its joint's, which must be unique too.
+    let e = model_error(|s| s.links[1].joint = Some("thigh".into()));
+    assert_eq!(e, Error::DuplicateName { kind: "joints", name: "thigh".into(), first: 0, second: 1 });
+    // A joint may have its own link's name.
+    let mut own = two_links();
+    own.links[1].joint = Some("shank".into());
+    assert!(Chain::new(own).is_ok());
+}

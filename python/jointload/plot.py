@@ -64,7 +64,9 @@ def _describe(res: InverseDynamics | Induced, k: int, component: str, on: str) -
         "shear": "shear",
     }[component]
     kind = "Induced contributions" if type(res).__name__ == "Induced" else "Contributions"
-    return f"{what}{side} ({_UNITS[component]})", f"{kind} to the {what}{side} at joint {k}{between}"
+    joint = list(res.joint_names)[k - 1]
+    named = f"the {joint} (joint {k}{between})" if joint != bodies[k] else f"joint {k}{between}"
+    return f"{what}{side} ({_UNITS[component]})", f"{kind} to the {what}{side} at {named}"
 
 
 def plot_contributions(
@@ -145,8 +147,9 @@ def plot_contributions(
     ax.axhline(0.0, color="0.4", linewidth=0.6)
     k = joint if isinstance(joint, (int, np.integer)) else None
     if k is None:
-        # A link name: its proximal joint; the table accepted it, so it is one of res.joints.
-        k = list(res.body_names).index(str(joint))
+        # A joint's name, or a link's (its proximal joint); the table accepted it.
+        names = list(res.joint_names)
+        k = names.index(str(joint)) + 1 if str(joint) in names else list(res.body_names).index(str(joint))
     ylabel, title = _describe(res, int(k), component, on)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)

@@ -274,6 +274,12 @@ impl PyInduced {
         PyTuple::new(py, self.chain.body_names())
     }
 
+    /// The chain's joint names (joint k at index k - 1), as Chain.joint_names.
+    #[getter]
+    fn joint_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, self.chain.joint_names())
+    }
+
     /// The joint forces resolved as (compression, shear) in a link frame: (..., J, 2), rows as
     /// `joints`. on= and frame_angle= as InverseDynamics.joint_force_in_link_frame, with
     /// frame_angle None, a scalar or one angle per joint of `joints` (rad).

@@ -655,6 +655,12 @@ impl PyInverseDynamics {
         PyTuple::new(py, self.chain.body_names())
     }
 
+    /// The chain's joint names (joint k at index k - 1), as Chain.joint_names.
+    #[getter]
+    fn joint_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, self.chain.joint_names())
+    }
+
     /// The outputs, by their names in `jointload.OUTPUTS` and the contributions' names: the
     /// array, or None when the call did not compute it.
     fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Option<Py<PyArrayDyn<f64>>>> {

@@ -139,13 +139,15 @@ fn fmt_point(p: [f64; 2]) -> String {
 
 /// A rigid link.
 ///
-/// Link(name, length, mass, com, inertia)
+/// Link(name, length, mass, com, inertia, joint=None)
 ///
 /// name: unique among the bodies. length: l_i = |J_i J_(i+1)| in m (>= 0; the last link's
 /// length enters no output). mass: m_i in kg (> 0). com: centre of mass (x, y) in the link
 /// frame, m (origin J_i, x axis toward J_(i+1); use `polar(r, angle)` for the paper's polar
-/// form). inertia: moment of inertia about the centre of mass, kg m^2 (>= 0). Values are
-/// validated when the Chain is built.
+/// form). inertia: moment of inertia about the centre of mass, kg m^2 (>= 0). joint: the name
+/// of the link's proximal joint J_i ("knee" for the shank), accepted wherever a joint is
+/// asked for; None: the link's name stands for it. Values are validated when the Chain is
+/// built.
 #[pyclass(frozen, eq, module = "jointload._jointload", name = "Link")]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PyLink {
@@ -162,18 +164,22 @@ pub struct PyLink {
     /// Moment of inertia about the centre of mass, kg m^2.
     #[pyo3(get)]
     inertia: f64,
+    /// The name of the proximal joint, or None (the link's name stands for it).
+    #[pyo3(get)]
+    joint: Option<String>,
 }
 
 #[pymethods]
 impl PyLink {
     #[new]
-    #[pyo3(signature = (name, length, mass, com, inertia))]
+    #[pyo3(signature = (name, length, mass, com, inertia, joint = None))]
     fn new(
         name: String,
         length: &Bound<'_, PyAny>,
         mass: &Bound<'_, PyAny>,
         com: &Bound<'_, PyAny>,
         inertia: &Bound<'_, PyAny>,
+        joint: Option<String>,
     ) -> PyResult<Self> {
         Ok(PyLink {
             name,
@@ -181,6 +187,7 @@ impl PyLink {
             mass: extract_number(mass, "Link.mass")?,
             com: extract_point(com, "Link.com")?,
             inertia: extract_number(inertia, "Link.inertia")?,
+            joint,
         })
     }
 
@@ -191,8 +198,9 @@ impl PyLink {
     }
 
     fn __repr__(&self) -> String {
+        let joint = self.joint.as_ref().map(|j| format!(", joint={j:?}")).unwrap_or_default();
         format!(
-            "Link({:?}, length={:?}, mass={:?}, com={}, inertia={:?})",
+            "Link({:?}, length={:?}, mass={:?}, com={}, inertia={:?}{joint})",
             self.name,
             self.length,
             self.mass,
@@ -203,17 +211,27 @@ impl PyLink {
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyType>, Bound<'py, PyTuple>)> {
         let s = slf.get();
-        let args = (s.name.clone(), s.length, s.mass, s.com(), s.inertia).into_pyobject(slf.py())?;
+        let args = (s.name.clone(), s.length, s.mass, s.com(), s.inertia, s.joint.clone()).into_pyobject(slf.py())?;
         Ok((slf.get_type(), args))
     }
 }
 
 impl PyLink {
     fn to_core(&self) -> Link {
-        Link::new(self.name.clone(), self.length, self.mass, self.com, self.inertia)
+        Link {
+            joint: self.joint.clone(),
+            ..Link::new(self.name.clone(), self.length, self.mass, self.com, self.inertia)
+        }
     }
     fn from_core(l: &Link) -> Self {
-        PyLink { name: l.name.clone(), length: l.length, mass: l.mass, com: l.com, inertia: l.inertia }
+        PyLink {
+            name: l.name.clone(),
+            length: l.length,
+            mass: l.mass,
+            com: l.com,
+            inertia: l.inertia,
+            joint: l.joint.clone(),
+        }
     }
 }
 
@@ -580,6 +598,13 @@ impl PyChain {
     #[getter]
     fn link_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         PyTuple::new(py, self.inner.link_names())
+    }
+
+    /// Joint names, proximal to distal (joint k at index k - 1): each link's `joint`, or its
+    /// name when it has none.
+    #[getter]
+    fn joint_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, self.inner.joint_names())
     }
 
     /// The base's name.

@@ -125,7 +125,8 @@ pub enum Error {
     /// Two items of one kind share a name.
     #[error("{kind}: expected unique names, found {name:?} at positions {first} and {second}")]
     DuplicateName {
-        /// `bodies`, `muscles` or `contacts`.
+        /// `bodies`, `muscles`, `contacts`, `joints`, or `joints and links` (a joint named
+        /// as another link: that link's position, then the position of the joint's link).
         kind: &'static str,
         /// The repeated name.
         name: String,

@@ -69,12 +69,21 @@ pub struct Link {
     pub com: [f64; 2],
     /// `I_Ci`, moment of inertia about the centre of mass, kg·m² (≥ 0).
     pub inertia: f64,
+    /// The name of the link's proximal joint `J_i` ("knee" for the shank); `None`: the
+    /// link's name stands for it. Unique among the joints, and no other link's name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint: Option<String>,
 }
 
 impl Link {
     /// A link from its parameters.
     pub fn new(name: impl Into<String>, length: f64, mass: f64, com: [f64; 2], inertia: f64) -> Self {
-        Link { name: name.into(), length, mass, com, inertia }
+        Link { name: name.into(), length, mass, com, inertia, joint: None }
+    }
+    /// The same link with its proximal joint named.
+    pub fn with_joint(mut self, joint: impl Into<String>) -> Self {
+        self.joint = Some(joint.into());
+        self
     }
 }
 
@@ -327,6 +336,22 @@ impl Chain {
             std::iter::once(spec.base.name.as_str()).chain(spec.links.iter().map(|l| l.name.as_str())),
         )?;
         check_unique("muscles", spec.muscles.iter().map(|m| m.name.as_str()))?;
+        // Joint names: unique, and none the name of another link (which would mean another
+        // joint); a joint may share its own link's name.
+        check_unique("joints", spec.links.iter().map(|l| l.joint.as_deref().unwrap_or(&l.name)))?;
+        for (k, l) in spec.links.iter().enumerate() {
+            if let Some(j) = &l.joint {
+                if let Some(other) = spec.links.iter().position(|o| o.name == *j).filter(|&o| o != k) {
+                    // Positions: the link with that name, then the link whose joint has it.
+                    return Err(Error::DuplicateName {
+                        kind: "joints and links",
+                        name: j.clone(),
+                        first: other,
+                        second: k,
+                    });
+                }
+            }
+        }
         check_unique("contacts", spec.contacts.iter().map(|c| c.name.as_str()))?;
 
         check_nonnegative(|| "base.mass".to_owned(), spec.base.mass)?;
@@ -498,9 +523,16 @@ impl Chain {
         self.body_names().iter().position(|b| *b == name)
     }
 
-    /// The joint (1-based) a link's name means: the joint at the link's proximal end (link k:
-    /// joint k). The base's name is rejected, as no joint is proximal to the base; so is a
-    /// name the chain does not have. Errors are [`Error::InvalidOption`] about `argument`.
+    /// The names of the joints, in order (joint k at index k − 1): each link's `joint`, or its
+    /// name when it has none.
+    pub fn joint_names(&self) -> Vec<&str> {
+        self.spec.links.iter().map(|l| l.joint.as_deref().unwrap_or(&l.name)).collect()
+    }
+
+    /// The joint (1-based) a name means: a joint's name, or a link's name, which means the
+    /// joint at the link's proximal end (link k: joint k). The base's name is rejected, as no
+    /// joint is proximal to the base; so is a name the chain does not have. Errors are
+    /// [`Error::InvalidOption`] about `argument`.
     ///
     /// # Example
     ///
@@ -520,6 +552,9 @@ impl Chain {
     /// );
     /// ```
     pub fn joint_index(&self, argument: &str, name: &str) -> Result<usize> {
+        if let Some(k) = self.spec.links.iter().position(|l| l.joint.as_deref() == Some(name)) {
+            return Ok(k + 1);
+        }
         match self.body_index(name) {
             Some(k) if k >= 1 => Ok(k),
             Some(_) => Err(self.invalid_joint(argument, format!("{name:?} (the base: no joint is proximal to it)"))),
@@ -541,11 +576,16 @@ impl Chain {
     fn invalid_joint(&self, argument: &str, found: String) -> Error {
         Error::InvalidOption {
             argument: argument.to_owned(),
-            expected: format!(
-                "a joint number in 1..={} or a link name in {:?} (link k: joint k)",
-                self.n,
-                self.link_names()
-            ),
+            expected: if self.spec.links.iter().any(|l| l.joint.is_some()) {
+                format!(
+                    "a joint number in 1..={}, a joint name in {:?} or a link name in {:?} (link k: joint k)",
+                    self.n,
+                    self.joint_names(),
+                    self.link_names()
+                )
+            } else {
+                format!("a joint number in 1..={} or a link name in {:?} (link k: joint k)", self.n, self.link_names())
+            },
             found,
         }
     }
