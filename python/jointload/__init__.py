@@ -81,6 +81,7 @@ from jointload._jointload import (
     polar,
 )
 from jointload.plot import plot_contributions
+from jointload import anthropometry  # noqa: E402  (it builds Links: after the core types)
 
 __all__ = [
     "CONTRIBUTION_OUTPUTS",
@@ -102,6 +103,7 @@ __all__ = [
     "ShapeError",
     "StaticOptimization",
     "__version__",
+    "anthropometry",
     "plot_contributions",
     "polar",
 ]
