@@ -52,60 +52,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 import jointload as jl
+from jointload.models import (
+    BICEPS_FEMORIS_LONG_HEAD_MAX,
+    QUADRICEPS_MAX,
+    SEMIMEMBRANOSUS_MAX,
+)
+from jointload.models import leg_extension as _leg_extension
 
-# Winter (2009), Table 4.1, "foot + leg" row, and the leg length as a fraction of stature.
-FOOT_LEG_MASS_FRACTION = 0.061
-FOOT_LEG_COM_FROM_KNEE = 0.606
-FOOT_LEG_GYRATION_ABOUT_COM = 0.416
-LEG_LENGTH_PER_STATURE = 0.246
-
-# Rajagopal et al. (2015): maximal isometric forces, N.
-BICEPS_FEMORIS_LONG_HEAD_MAX = 1313.0
-SEMIMEMBRANOSUS_MAX = 2201.0
-# Rajagopal et al. (2015): the quadriceps' heads, whose common tendon is the patellar one:
-# rectus femoris 2192 N, vastus lateralis 5149 N, vastus medialis 2748 N, intermedius 1697 N.
-QUADRICEPS_MAX = 2192.0 + 5149.0 + 2748.0 + 1697.0
 # Biscarini et al. (2014): co-contraction in leg extension at 30 % 1RM, fraction of MVIC.
 BICEPS_FEMORIS_ACTIVATION = 0.09
 SEMIMEMBRANOSUS_ACTIVATION = 0.25
 
-# Attachment points, m. Thigh (base) points are in the world frame (origin at the knee, X
-# forward, Y up: the thigh's anterior surface faces +Y, the hip is at -X); shank points are in
-# the shank frame (x from the knee toward the ankle, y anterior, i.e. k x u).
-PATELLA_INFERIOR_POLE = (0.020, 0.050)
-TIBIAL_TUBEROSITY = (0.060, 0.035)
-ISCHIAL_TUBEROSITY = (-0.410, -0.060)
-SEMIMEMBRANOSUS_INSERTION = (0.025, -0.030)
-BICEPS_FEMORIS_INSERTION = (0.020, -0.035)
-
 
 def leg_extension_chain(body_mass: float = 75.0, stature: float = 1.75) -> jl.Chain:
-    """The seated leg-extension model: thigh as base, shank + foot as one link."""
-    length = LEG_LENGTH_PER_STATURE * stature
-    mass = FOOT_LEG_MASS_FRACTION * body_mass
-    inertia = mass * (FOOT_LEG_GYRATION_ABOUT_COM * length) ** 2
-    return jl.Chain(
-        links=[
-            jl.Link(
-                "shank_foot", length=length, mass=mass, com=(FOOT_LEG_COM_FROM_KNEE * length, 0.0), inertia=inertia
-            )
-        ],
-        base=jl.Base("thigh"),
-        muscles=[
-            jl.Muscle("quadriceps", origin=("thigh", PATELLA_INFERIOR_POLE), insertion=("shank_foot", TIBIAL_TUBEROSITY)),
-            jl.Muscle(
-                "biceps_femoris_long_head",
-                origin=("thigh", ISCHIAL_TUBEROSITY),
-                insertion=("shank_foot", BICEPS_FEMORIS_INSERTION),
-            ),
-            jl.Muscle(
-                "semimembranosus",
-                origin=("thigh", ISCHIAL_TUBEROSITY),
-                insertion=("shank_foot", SEMIMEMBRANOSUS_INSERTION),
-            ),
-        ],
-        contacts=[jl.Contact("ankle_weight", link="shank_foot", point=(length, 0.0))],
-    )
+    """The seated leg-extension model (``jl.models.leg_extension``): thigh as base, shank +
+    foot as one link, its joint the knee."""
+    return _leg_extension(body_mass, stature)
 
 
 PERIOD = 3.0
