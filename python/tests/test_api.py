@@ -639,6 +639,27 @@ def test_demo_runs_and_prints_the_table(tmp_path) -> None:
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and str(png.name) in out.stdout
 
 
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["demo", "--body-mass", "-5"], "body mass: expected a finite number > 0 kg, found -5"),
+        (["demo", "--stature", "0"], "stature: expected a finite number > 0 m, found 0"),
+        (["demo", "--load", "-1"], "ankle weight: expected a finite number >= 0 kg, found -1"),
+        (["demo", "--plot", "/nonexistent/x.png"], "--plot: expected a path in an existing folder"),
+        (["landing", "--stature", "abc"], "stature: expected a number of m, found 'abc'"),
+    ],
+)
+def test_command_line_mistakes_end_in_one_line_and_status_2(argv, message, capsys) -> None:
+    from jointload.__main__ import main
+
+    with pytest.raises(SystemExit) as stop:
+        main(argv)
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert err.strip().splitlines()[-1].startswith("jointload ")
+
+
 def test_demo_prints_the_largest_shares_of_the_knee_load(tmp_path, capsys) -> None:
     from jointload.__main__ import main
     from jointload.demo import SHARE_ANGLES, extension_time, leg_extension
