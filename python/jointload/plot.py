@@ -78,6 +78,7 @@ def plot_contributions(
     on: Literal["distal", "proximal"] = "distal",
     frame_angle: float | None = None,
     top: int | None = None,
+    xlabel: str | None = None,
 ) -> Axes:
     """Stacked contributions of each source to one joint output over the samples.
 
@@ -87,7 +88,8 @@ def plot_contributions(
     ("torque", "force_x", "force_y", "compression", "shear" or "muscle_torque"; an induced
     result has the four force components only); on and frame_angle are used for "compression"
     and "shear" only. ax: the Axes to draw on (a new figure when None). time: (N,) x values,
-    in s (default: the sample index). top: keep the `top` sources of largest peak |value| and
+    in s (default: the sample index), or whatever the axis is (% of the cycle, a joint angle):
+    say so with xlabel (default "time (s)" with time, "sample" without). top: keep the `top` sources of largest peak |value| and
     lump the others into "other" (default: every source).
 
     At each sample the positive parts are stacked upward from 0 and the negative parts
@@ -115,12 +117,12 @@ def plot_contributions(
     n = len(total)
     if time is None:
         x = np.arange(n, dtype=np.float64)
-        xlabel = "sample"
+        xlabel = "sample" if xlabel is None else xlabel
     else:
         x = np.asarray(time, dtype=np.float64)
         if x.shape != (n,):
             raise ValueError(f"time: expected shape ({n},) (one value per sample), found shape {x.shape}")
-        xlabel = "time (s)"
+        xlabel = "time (s)" if xlabel is None else xlabel
     mpl = _matplotlib()
 
     peak = np.max(np.abs(parts), axis=0, initial=0.0)

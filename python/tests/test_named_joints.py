@@ -94,3 +94,18 @@ def test_plot_titles_name_the_joint(tmp_path) -> None:
     assert "the knee (joint 2" in ax.get_title()
     ax = plot_contributions(leg(named=False).inverse_dynamics(th, thd, thdd, contributions=True), "shank", "shear")
     assert "at joint 2" in ax.get_title()
+
+
+def test_plot_x_axis_says_what_the_caller_says(tmp_path) -> None:
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from jointload.plot import plot_contributions
+
+    th, thd, thdd = motion()
+    res = leg().inverse_dynamics(th, thd, thdd, contributions=True)
+    cycle = np.linspace(0.0, 100.0, len(th))
+    assert plot_contributions(res, "knee", "shear", time=cycle, xlabel="% of the cycle").get_xlabel() == "% of the cycle"
+    assert plot_contributions(res, "knee", "shear", time=cycle).get_xlabel() == "time (s)"
+    assert plot_contributions(res, "knee", "shear").get_xlabel() == "sample"
