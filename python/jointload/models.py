@@ -1,6 +1,9 @@
 """Ready-made chains for a subject: named joints, muscles with their maximum forces, and the
 source of every number.
 
+* :func:`lower_limb` — pelvis (the base, which may translate), thigh, shank and foot of one
+  side; hip, knee and ankle; the nine sagittal muscle groups of OpenSim's gait10dof18musc
+  (Delp et al. 1990 geometry) as straight lines; a ``ground`` contact on the foot.
 * :func:`leg_extension` — the seated knee extension on a bench (the demo's model): thigh as
   the base, shank + foot one link, quadriceps (patellar tendon) and two hamstrings.
 
@@ -19,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 import jointload as jl
 from jointload import anthropometry as an
 
-__all__ = ["ANATOMICAL", "anatomical_moments", "leg_extension"]
+__all__ = ["ANATOMICAL", "MOMENT_ARM_ERRORS", "anatomical_moments", "leg_extension", "lower_limb"]
 
 # What a positive (counter-clockwise) joint torque means at a named joint of a sagittal chain
 # facing +X, seen from the right.
@@ -74,6 +77,99 @@ def leg_extension(body_mass: float = 75.0, height: float = 1.75) -> jl.Chain:
                       insertion=("shank_foot", SEMIMEMBRANOSUS_INSERTION), max_force=SEMIMEMBRANOSUS_MAX),
         ],
         contacts=[jl.Contact("ankle_weight", link="shank_foot", point=(length, 0.0))],
+    )
+
+
+# --- lower limb -----------------------------------------------------------------------------
+
+
+def _moment_arm_errors() -> dict[tuple[str, str], float]:
+    from jointload._gait10dof18musc import MOMENT_ARMS
+
+    out: dict[tuple[str, str], float] = {}
+    for group, joint, _angle, model, line in MOMENT_ARMS:
+        out[(group, joint)] = max(out.get((group, joint), 0.0), abs(line - model))
+    return out
+
+
+# The largest |straight line - OpenSim| moment arm (mm) of each muscle group at each joint it
+# spans, over the angles of jointload._gait10dof18musc.MOMENT_ARMS.
+MOMENT_ARM_ERRORS: dict[tuple[str, str], float] = _moment_arm_errors()
+
+
+def lower_limb(
+    body_mass: float,
+    height: float,
+    sex: str = "male",
+    side: str = "right",
+    *,
+    lengths: dict[str, float] | None = None,
+) -> jl.Chain:
+    """One lower limb in the sagittal plane, for a subject of ``body_mass`` (kg) and ``height``
+    (m).
+
+    * Bodies: ``pelvis`` (the base; give ``base_acceleration=`` for gait), ``thigh``,
+      ``shank``, ``foot``; joints ``hip``, ``knee``, ``ankle``. The subject faces +X; link
+      frames as everywhere in jointload (x from a joint toward the next: the foot's toward the
+      metatarsophalangeal joint).
+    * Segment lengths: Winter (2009), after Drillis and Contini: thigh 0.245 H, shank 0.246 H;
+      the foot (ankle to metatarsophalangeal joint) the model's, scaled with the shank.
+      Masses, centres of mass and radii of gyration: de Leva (1996, Table 4, by ``sex``) for
+      the thigh and shank; Winter (2009, Table 4.1) for the foot (de Leva's foot runs from the
+      heel, not from the ankle).
+    * Muscles: the nine sagittal groups of OpenSim's gait10dof18musc model (Delp et al. 1990,
+      IEEE Trans. Biomed. Eng. 37:757; the model in the opensim-models repository), each from
+      its first to its last path point projected onto the sagittal plane, via points and
+      wrapping dropped, the points scaled with their segment's length; F_max the model's. The
+      module's ``LOWER_LIMB_MOMENT_ARMS`` compares their moment arms with the model's.
+    * A ``ground`` contact on the foot at the ankle: give the ground reaction with
+      ``contact_forces=`` and its centre of pressure with ``contact_points=``
+      (``contact_point_frame="world"``), or a free moment with ``contact_moments=``.
+
+    ``side`` is "right" or "left": the sagittal projection is the same for both (a left limb
+    seen from the left faces +X too). ``lengths``: measured ``{"thigh": m, "shank": m}``
+    (hip to knee centre, knee centre to ankle) instead of the stature fractions.
+
+    Moment arms against the model's (OpenSim 4.6, mm, at hip flexion 0/30/60 deg, knee
+    flexion 0/45/90 deg, ankle dorsiflexion -20/0/20 deg): ``MOMENT_ARM_ERRORS`` gives the
+    largest difference per muscle and joint, the README the whole table. Straight lines keep
+    the hamstrings' and gastrocnemius' lines where the model wraps them over the knee, so
+    their knee moment arms in deep flexion are the least reliable."""
+    from jointload._gait10dof18musc import GEOMETRY
+
+    if side not in ("right", "left"):
+        raise ValueError(f"side: expected 'right' or 'left', found {side!r}")
+    an.rows("de_leva", sex)  # checks sex
+    given = lengths or {}
+    unknown = sorted(set(given) - {"thigh", "shank"})
+    if unknown:
+        raise ValueError(f"lengths: expected the keys 'thigh' and 'shank', found {unknown}")
+    thigh = an.segment("thigh", body_mass, length=given.get("thigh", 0.245 * height), table="de_leva", sex=sex)
+    shank = an.segment("shank", body_mass, length=given.get("shank", 0.246 * height), table="de_leva", sex=sex)
+    model = GEOMETRY["segments"]
+    scale = {
+        "pelvis": thigh.length / model["thigh"]["length"],
+        "thigh": thigh.length / model["thigh"]["length"],
+        "shank": shank.length / model["shank"]["length"],
+        "foot": shank.length / model["shank"]["length"],
+    }
+    foot = an.segment("foot", body_mass, length=model["foot"]["length"] * scale["foot"])
+    links = [thigh.link("thigh", joint="hip"), shank.link("shank", joint="knee"), foot.link("foot", joint="ankle")]
+
+    def at(end: dict) -> tuple[str, tuple[float, float]]:
+        k = scale[end["body"]]
+        return end["body"], (end["point"][0] * k, end["point"][1] * k)
+
+    muscles = [
+        jl.Muscle(m["group"], origin=at(m["origin"]), insertion=at(m["insertion"]), max_force=m["max_force"])
+        for m in GEOMETRY["muscles"]
+    ]
+    return jl.Chain(
+        links=links,
+        base=jl.Base("pelvis"),
+        muscles=muscles,
+        contacts=[jl.Contact("ground", link="foot", point=(0.0, 0.0))],
+        gravity=(0.0, -9.81),
     )
 
 

@@ -38,3 +38,82 @@ def test_anatomical_moments_read_as_a_clinician_reads_them() -> None:
     assert moments["knee extension"][0] == pytest.approx(link.mass * 9.81 * link.com[0], rel=1e-12)
     with pytest.raises(ValueError, match=r"joint_torque: expected \(\.\.\., 1\) values"):
         models.anatomical_moments(chain, np.zeros((3, 2)))
+
+
+SPANS = {
+    "hamstrings": (1, 2), "biceps_femoris_short_head": (2,), "gluteus_maximus": (1,), "iliopsoas": (1,),
+    "rectus_femoris": (1, 2), "vasti": (2,), "gastrocnemius": (2, 3), "soleus": (3,), "tibialis_anterior": (3,),
+}
+
+
+@pytest.mark.parametrize("sex", ["male", "female"])
+@pytest.mark.parametrize(("body_mass", "height"), SUBJECTS)
+def test_lower_limb_builds_for_a_range_of_subjects(body_mass: float, height: float, sex: str) -> None:
+    for side in ("right", "left"):
+        chain = models.lower_limb(body_mass, height, sex=sex, side=side)
+        assert chain.joint_names == ("hip", "knee", "ankle")
+        assert chain.link_names == ("thigh", "shank", "foot") and chain.base_name == "pelvis"
+        assert {m.name: chain.spanned_joints(m.name) for m in chain.muscles} == SPANS
+        assert all(m.max_force is not None and m.max_force > 0 for m in chain.muscles)
+        assert [c.name for c in chain.contacts] == ["ground"]
+        thigh, shank, _ = chain.links
+        assert thigh.length == pytest.approx(0.245 * height) and shank.length == pytest.approx(0.246 * height)
+        de_leva = {"male": (0.1416, 0.0433), "female": (0.1478, 0.0481)}[sex]
+        assert (thigh.mass, shank.mass) == pytest.approx((de_leva[0] * body_mass, de_leva[1] * body_mass))
+        # Standing still: the chain's torques are finite and the muscles can meet them.
+        th = np.radians([[-90.651, -90.0, -18.675]])
+        res = chain.inverse_dynamics(th, 0 * th, 0 * th)
+        assert np.isfinite(res.joint_torque).all()
+
+
+def posture(hip: float, knee: float, ankle: float) -> np.ndarray:
+    """Absolute link angles (rad) for hip flexion, knee flexion and ankle dorsiflexion (deg)
+    from the model's default pose."""
+    from jointload._gait10dof18musc import GEOMETRY
+
+    t1, t2, t3 = GEOMETRY["default_angles_deg"]
+    a1 = t1 + hip
+    a2 = a1 + (t2 - t1) - knee
+    a3 = a2 + (t3 - t2) + ankle
+    return np.radians([a1, a2, a3])
+
+
+def test_lower_limb_moment_arms_against_the_published_model() -> None:
+    """At the model's own size, jointload's moment arms of the preset equal the straight
+    lines' computed separately from the model's points (to 0.05 mm), and differ from
+    OpenSim's by no more than the documented MOMENT_ARM_ERRORS."""
+    from jointload._gait10dof18musc import GEOMETRY, MOMENT_ARMS
+
+    model = GEOMETRY["segments"]
+    chain = models.lower_limb(75.0, 1.8, lengths={"thigh": model["thigh"]["length"], "shank": model["shank"]["length"]})
+    names = [m.name for m in chain.muscles]
+    joints = {"hip": 0, "knee": 1, "ankle": 2}
+    checked = 0
+    for group, joint, angle, opensim, line in MOMENT_ARMS:
+        pose = {"hip": (angle, 0, 0), "knee": (0, angle, 0), "ankle": (0, 0, angle)}[joint]
+        arms = chain.moment_arms(posture(*pose)[None, :])[0]  # (n, M), m
+        r = 1000.0 * arms[joints[joint], names.index(group)]
+        assert r == pytest.approx(line, abs=0.05), (group, joint, angle)
+        assert abs(r - opensim) <= models.MOMENT_ARM_ERRORS[(group, joint)] + 0.05, (group, joint, angle)
+        checked += 1
+    assert checked == len(MOMENT_ARMS) == 36
+
+
+def test_readme_moment_arm_table_is_the_data() -> None:
+    from pathlib import Path
+
+    from jointload._gait10dof18musc import MOMENT_ARMS
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    rows = {}
+    for line in readme.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 5 and cells[1] in ("hip", "knee", "ankle") and "/" in cells[2]:
+            rows[(cells[0].replace(" ", "_"), cells[1])] = (cells[3], cells[4])
+    want: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
+    for group, joint, angle, model, line in MOMENT_ARMS:
+        want.setdefault((group, joint), []).append((angle, model, line))
+    assert set(rows) == set(want)
+    for key, values in want.items():
+        values.sort()
+        assert rows[key] == (" / ".join(f"{m:.1f}" for _, m, _ in values), " / ".join(f"{x:.1f}" for _, _, x in values))

@@ -16,7 +16,7 @@ BLOCKS = [b for b in re.findall(r"```python\n(.*?)```", README.read_text(encodin
 def test_the_readme_has_its_runnable_examples() -> None:
     # The quick start, the mass matrix, moment arms and forward dynamics example, the induced
     # analysis, and static optimisation.
-    assert len(BLOCKS) == 5
+    assert len(BLOCKS) == 6
 
 
 @pytest.mark.parametrize("block", BLOCKS, ids=[f"block{i}" for i in range(len(BLOCKS))])
