@@ -109,7 +109,7 @@ def test_readme_moment_arm_table_is_the_data() -> None:
     for line in readme.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         if len(cells) == 5 and cells[1] in ("hip", "knee", "ankle") and "/" in cells[2]:
-            rows[(cells[0].replace(" ", "_"), cells[1])] = (cells[3], cells[4])
+            rows[(cells[0].strip("*").replace(" ", "_"), cells[1])] = (cells[3], cells[4])
     want: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
     for group, joint, angle, model, line in MOMENT_ARMS:
         want.setdefault((group, joint), []).append((angle, model, line))
