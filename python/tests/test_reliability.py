@@ -245,3 +245,50 @@ def test_ctrl_c_interrupts_a_long_call_promptly(threads) -> None:
     # No thread of the batch is left running: a new call works and gives the same bits.
     again = c.inverse_dynamics(theta[:k], z[:k], z[:k], muscle_forces=tensions[:k], outputs="joint_torque", threads=threads)
     assert again.joint_torque.tobytes() == want.joint_torque.tobytes()
+
+
+COERCIONS = {
+    "dates": (np.array(["2020-01-01", "2020-01-02"], dtype="datetime64[D]").reshape(2, 1), "dates or durations"),
+    "strings of digits": (np.array([["1.0"], ["2"]]), "strings"),
+    "complex": (np.array([[1 + 1j], [2 + 0j]]), "complex numbers"),
+    "None in an object array": (np.array([[None], [1.0]], dtype=object), "Python objects"),
+    "None in a list": ([[None], [1.0]], "Python objects"),
+    "booleans": (np.array([[True], [False]]), "booleans"),
+}
+
+
+@pytest.mark.parametrize("what", sorted(COERCIONS))
+@pytest.mark.parametrize("argument", ["theta", "theta_ddot", "muscle_forces"])
+def test_non_real_inputs_are_refused_not_coerced(what: str, argument: str) -> None:
+    """numpy would make each of these a float64 array without a word (dates as day numbers,
+    "1.0" as 1.0, 1+1j as 1 with a warning, None as NaN, True as 1)."""
+    chain = jl.Chain(
+        links=[jl.Link("a", 0.3, 1.0, (0.1, 0.0), 0.01)],
+        muscles=[jl.Muscle("m", ("base", (0.0, 0.05)), ("a", (0.1, 0.0)))],
+    )
+    z = np.zeros((2, 1))
+    kw = {"theta": z, "theta_dot": z, "theta_ddot": z, "muscle_forces": z}
+    kw[argument] = COERCIONS[what][0]
+    with pytest.raises(jl.InputError, match=rf"^{argument}: expected real numbers .*found {COERCIONS[what][1]}"):
+        chain.inverse_dynamics(kw["theta"], kw["theta_dot"], kw["theta_ddot"], muscle_forces=kw["muscle_forces"])
+
+
+def test_real_dtypes_are_converted_exactly() -> None:
+    chain = jl.Chain(links=[jl.Link("a", 0.3, 1.0, (0.1, 0.0), 0.01)])
+    theta = np.array([[0.5], [-1.0]])
+    ref = chain.inverse_dynamics(theta, 0 * theta, 0 * theta).joint_torque
+    for same in (theta.astype(np.float32), theta.astype(np.float16), [[0.5], [-1]]):
+        got = chain.inverse_dynamics(same, 0 * theta, 0 * theta).joint_torque
+        np.testing.assert_array_equal(got, chain.inverse_dynamics(np.asarray(same, np.float64), 0 * theta, 0 * theta).joint_torque)
+    ints = chain.inverse_dynamics(np.array([[1], [0]], dtype=np.int32), 0 * theta, 0 * theta).joint_torque
+    np.testing.assert_array_equal(ints, chain.inverse_dynamics(np.array([[1.0], [0.0]]), 0 * theta, 0 * theta).joint_torque)
+    assert ref.shape == (2, 1)
+
+
+def test_true_is_not_a_body_or_a_number() -> None:
+    with pytest.raises(TypeError, match="Muscle.origin: expected a body name .* found bool"):
+        jl.Muscle("m", (True, (0.0, 0.0)), (1, (0.1, 0.0)))
+    with pytest.raises(TypeError, match="Contact.link: expected a body name .* found bool"):
+        jl.Contact("c", True, (0.0, 0.0))
+    with pytest.raises(TypeError, match="Link.length: expected a real number, found bool"):
+        jl.Link("a", True, 1.0, (0.0, 0.0), 0.1)

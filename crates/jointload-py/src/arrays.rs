@@ -39,10 +39,41 @@ pub(crate) fn as_f64_array<'py>(
         }
     }
     let np = numpy(py)?;
+    // What the input is, before any conversion: only real numbers are angles, torques and
+    // forces. numpy would turn dates, strings of digits, complex numbers (dropping their
+    // imaginary part), booleans and None (as NaN) into float64 without a word.
+    let raw = np.call_method1("asarray", (obj,)).map_err(|e| {
+        if passes_through(&e) {
+            return e;
+        }
+        let err = InputError::new_err(format!(
+            "{argument}: expected an array-like of real numbers, found {} ({})",
+            type_name(obj),
+            e.value(py)
+        ));
+        err.set_cause(py, Some(e));
+        err
+    })?;
+    let dtype = raw.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "f" | "i" | "u") {
+        let what = match kind.as_str() {
+            "b" => "booleans",
+            "c" => "complex numbers",
+            "M" | "m" => "dates or durations",
+            "U" | "S" => "strings",
+            "O" => "Python objects (None, or values numpy cannot make one array of)",
+            _ => "values of another kind",
+        };
+        return Err(InputError::new_err(format!(
+            "{argument}: expected real numbers (an array-like of floats or integers), found {what} (dtype {})",
+            dtype.str()?
+        )));
+    }
     let kwargs = PyDict::new(py);
     kwargs.set_item("dtype", numpy::dtype::<f64>(py))?;
     kwargs.set_item("order", "C")?;
-    let converted = np.call_method("asarray", (obj,), Some(&kwargs)).map_err(|e| {
+    let converted = np.call_method("asarray", (&raw,), Some(&kwargs)).map_err(|e| {
         // Running out of memory or an interrupt is not bad input: let it through as it is.
         if passes_through(&e) {
             return e;

@@ -47,6 +47,9 @@ fn extract_point(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<[f64; 2]> {
 }
 
 fn extract_number(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<f64> {
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(PyTypeError::new_err(format!("{argument}: expected a real number, found bool")));
+    }
     obj.extract::<f64>().map_err(|e| {
         or_replace(e, || PyTypeError::new_err(format!("{argument}: expected a real number, found {}", type_name(obj))))
     })
@@ -67,6 +70,12 @@ impl Body {
     fn extract(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<Body> {
         if let Ok(s) = obj.cast::<PyString>() {
             return Ok(Body::Name(s.to_cow()?.into_owned()));
+        }
+        // True is an int to Python, but never a body.
+        if obj.is_instance_of::<pyo3::types::PyBool>() {
+            return Err(PyTypeError::new_err(format!(
+                "{argument}: expected a body name (str) or index (int, 0 is the base), found bool"
+            )));
         }
         match obj.extract::<i64>() {
             Ok(i) => Ok(Body::Index(i)),
