@@ -4,13 +4,15 @@ source of every number.
 * :func:`lower_limb` — pelvis (the base, which may translate), thigh, shank and foot of one
   side; hip, knee and ankle; the nine sagittal muscle groups of OpenSim's gait10dof18musc
   (Delp et al. 1990 geometry) as straight lines; a ``ground`` contact on the foot.
+* :func:`upper_limb` — thorax (the base), upper arm and forearm + hand; shoulder and elbow;
+  the six muscles of OpenSim's arm26 (Holzbaur et al. 2005 geometry) as straight lines.
 * :func:`leg_extension` — the seated knee extension on a bench (the demo's model): thigh as
   the base, shank + foot one link, quadriceps (patellar tendon) and two hamstrings.
 
 Reading joint torques anatomically: jointload's joint torque is counter-clockwise positive
 (the torque on link k at its proximal joint, world frame X forward and Y up). For the
 sagittal presets here, the subject faces +X and is seen from the right, so a positive torque
-is hip flexion, knee extension and ankle dorsiflexion; :func:`anatomical_moments` returns the
+is hip flexion, knee extension, ankle dorsiflexion, shoulder flexion and elbow flexion; :func:`anatomical_moments` returns the
 joint torques under those names (negate for the opposite motion).
 """
 
@@ -22,7 +24,15 @@ from numpy.typing import ArrayLike, NDArray
 import jointload as jl
 from jointload import anthropometry as an
 
-__all__ = ["ANATOMICAL", "MOMENT_ARM_ERRORS", "anatomical_moments", "leg_extension", "lower_limb"]
+__all__ = [
+    "ANATOMICAL",
+    "MOMENT_ARM_ERRORS",
+    "UPPER_LIMB_MOMENT_ARM_ERRORS",
+    "anatomical_moments",
+    "leg_extension",
+    "lower_limb",
+    "upper_limb",
+]
 
 # What a positive (counter-clockwise) joint torque means at a named joint of a sagittal chain
 # facing +X, seen from the right.
@@ -30,6 +40,8 @@ ANATOMICAL: dict[str, str] = {
     "hip": "hip flexion",
     "knee": "knee extension",
     "ankle": "ankle dorsiflexion",
+    "shoulder": "shoulder flexion",
+    "elbow": "elbow flexion",
 }
 
 # --- leg extension -----------------------------------------------------------------------------
@@ -83,8 +95,11 @@ def leg_extension(body_mass: float = 75.0, height: float = 1.75) -> jl.Chain:
 # --- lower limb -----------------------------------------------------------------------------
 
 
-def _moment_arm_errors() -> dict[tuple[str, str], float]:
-    from jointload._gait10dof18musc import MOMENT_ARMS
+def _moment_arm_errors(table: str = "gait10dof18musc") -> dict[tuple[str, str], float]:
+    if table == "arm26":
+        from jointload._arm26 import MOMENT_ARMS
+    else:
+        from jointload._gait10dof18musc import MOMENT_ARMS
 
     out: dict[tuple[str, str], float] = {}
     for group, joint, _angle, model, line in MOMENT_ARMS:
@@ -169,6 +184,74 @@ def lower_limb(
         base=jl.Base("pelvis"),
         muscles=muscles,
         contacts=[jl.Contact("ground", link="foot", point=(0.0, 0.0))],
+        gravity=(0.0, -9.81),
+    )
+
+
+# --- upper limb -----------------------------------------------------------------------------
+
+# The largest |straight line - OpenSim| moment arm (mm) of each arm26 muscle at each joint it
+# spans, over the angles of jointload._arm26.MOMENT_ARMS.
+UPPER_LIMB_MOMENT_ARM_ERRORS: dict[tuple[str, str], float] = _moment_arm_errors("arm26")
+
+
+def upper_limb(
+    body_mass: float,
+    height: float,
+    sex: str = "male",
+    side: str = "right",
+    *,
+    lengths: dict[str, float] | None = None,
+) -> jl.Chain:
+    """One arm in the sagittal plane, for a subject of ``body_mass`` (kg) and ``height`` (m).
+
+    * Bodies: ``thorax`` (the base, fixed; its origin the shoulder centre), ``upper_arm`` and
+      ``forearm_hand`` (one rigid body, as in arm26, the elbow to the wrist); joints
+      ``shoulder`` and ``elbow``. The subject faces +X; the arm hangs at theta = -pi/2.
+    * Segment lengths: Winter (2009), after Drillis and Contini: upper arm 0.186 H, forearm
+      0.146 H (or measured: ``lengths={"upper_arm": m, "forearm": m}``). Upper arm mass,
+      centre of mass and radius of gyration from de Leva (1996, Table 4, by ``sex``); forearm +
+      hand from Winter (2009, Table 4.1, "forearm + hand": 0.022 of body mass, centre of mass
+      0.682 of the forearm length from the elbow, radius of gyration 0.468).
+    * Muscles: the six of OpenSim's arm26 model (Holzbaur, Murray and Delp 2005, Ann. Biomed.
+      Eng. 33:829; the opensim-models repository): ``triceps_long``, ``triceps_lateral``,
+      ``triceps_medial``, ``biceps_long``, ``biceps_short``, ``brachialis``, each the part of its
+      path that crosses its joints as one straight line, scaled with its segment; F_max the
+      model's. Shoulder flexion: the biceps; extension: the long triceps.
+    * A ``hand`` contact at the wrist, for a load held in the hand.
+
+    Moment arms against the model's: ``UPPER_LIMB_MOMENT_ARM_ERRORS``, and the README's table.
+    The model wraps the triceps over the elbow (straight lines lose about 10-18 mm of its
+    moment arm at 120 deg of flexion) and the long biceps over the humeral head (its straight
+    line has the wrong sign at the shoulder with the arm hanging): where those matter, give the
+    model's moment arms (``moment_arms=``). ``side``: as for :func:`lower_limb`."""
+    from jointload._arm26 import GEOMETRY
+
+    if side not in ("right", "left"):
+        raise ValueError(f"side: expected 'right' or 'left', found {side!r}")
+    given = lengths or {}
+    unknown = sorted(set(given) - {"upper_arm", "forearm"})
+    if unknown:
+        raise ValueError(f"lengths: expected the keys 'upper_arm' and 'forearm', found {unknown}")
+    upper = an.segment("upper arm", body_mass, length=given.get("upper_arm", 0.186 * height), table="de_leva", sex=sex)
+    fore = an.segment("forearm + hand", body_mass, length=given.get("forearm", 0.146 * height))
+    model = GEOMETRY["segments"]
+    k_upper = upper.length / model["upper_arm"]["length"]
+    k_fore = fore.length / model["forearm"]["length"]
+    bodies = {"base": ("thorax", k_upper), "upper_arm": ("upper_arm", k_upper), "forearm": ("forearm_hand", k_fore)}
+
+    def at(end: dict) -> tuple[str, tuple[float, float]]:
+        name, k = bodies[end["body"]]
+        return name, (end["point"][0] * k, end["point"][1] * k)
+
+    return jl.Chain(
+        links=[upper.link("upper_arm", joint="shoulder"), fore.link("forearm_hand", joint="elbow")],
+        base=jl.Base("thorax"),
+        muscles=[
+            jl.Muscle(m["group"], origin=at(m["origin"]), insertion=at(m["insertion"]), max_force=m["max_force"])
+            for m in GEOMETRY["muscles"]
+        ],
+        contacts=[jl.Contact("hand", link="forearm_hand", point=(fore.length, 0.0))],
         gravity=(0.0, -9.81),
     )
 

@@ -102,13 +102,15 @@ def test_lower_limb_moment_arms_against_the_published_model() -> None:
 def test_readme_moment_arm_table_is_the_data() -> None:
     from pathlib import Path
 
-    from jointload._gait10dof18musc import MOMENT_ARMS
+    from jointload import _arm26, _gait10dof18musc
+
+    MOMENT_ARMS = _gait10dof18musc.MOMENT_ARMS + _arm26.MOMENT_ARMS
 
     readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
     rows = {}
     for line in readme.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cells) == 5 and cells[1] in ("hip", "knee", "ankle") and "/" in cells[2]:
+        if len(cells) == 5 and cells[1] in ("hip", "knee", "ankle", "shoulder", "elbow") and "/" in cells[2]:
             rows[(cells[0].strip("*").replace(" ", "_"), cells[1])] = (cells[3], cells[4])
     want: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
     for group, joint, angle, model, line in MOMENT_ARMS:
@@ -117,3 +119,51 @@ def test_readme_moment_arm_table_is_the_data() -> None:
     for key, values in want.items():
         values.sort()
         assert rows[key] == (" / ".join(f"{m:.1f}" for _, m, _ in values), " / ".join(f"{x:.1f}" for _, _, x in values))
+
+
+ARM_SPANS = {
+    "triceps_long": (1, 2), "triceps_lateral": (2,), "triceps_medial": (2,), "biceps_long": (1, 2),
+    "biceps_short": (1, 2), "brachialis": (2,),
+}
+
+
+@pytest.mark.parametrize("sex", ["male", "female"])
+@pytest.mark.parametrize(("body_mass", "height"), SUBJECTS)
+def test_upper_limb_builds_for_a_range_of_subjects(body_mass: float, height: float, sex: str) -> None:
+    chain = models.upper_limb(body_mass, height, sex=sex)
+    assert chain.joint_names == ("shoulder", "elbow") and chain.base_name == "thorax"
+    assert {m.name: chain.spanned_joints(m.name) for m in chain.muscles} == ARM_SPANS
+    assert all(m.max_force is not None and m.max_force > 0 for m in chain.muscles)
+    upper, fore = chain.links
+    assert upper.length == pytest.approx(0.186 * height) and fore.length == pytest.approx(0.146 * height)
+    assert fore.mass == pytest.approx(0.022 * body_mass)
+    assert upper.mass == pytest.approx({"male": 0.0271, "female": 0.0255}[sex] * body_mass)
+
+
+def test_upper_limb_moment_arms_against_the_published_model() -> None:
+    from jointload._arm26 import GEOMETRY, MOMENT_ARMS
+
+    seg = GEOMETRY["segments"]
+    chain = models.upper_limb(75.0, 1.8, lengths={"upper_arm": seg["upper_arm"]["length"], "forearm": seg["forearm"]["length"]})
+    names = [m.name for m in chain.muscles]
+    t1, t2 = GEOMETRY["default_angles_deg"]
+    for group, joint, angle, opensim, line in MOMENT_ARMS:
+        shoulder, elbow = (angle, 0.0) if joint == "shoulder" else (0.0, angle)
+        a1 = t1 + shoulder
+        theta = np.radians([[a1, a1 + (t2 - t1) + elbow]])
+        r = 1000.0 * chain.moment_arms(theta)[0][{"shoulder": 0, "elbow": 1}[joint], names.index(group)]
+        assert r == pytest.approx(line, abs=0.05), (group, joint, angle)
+        assert abs(r - opensim) <= models.UPPER_LIMB_MOMENT_ARM_ERRORS[(group, joint)] + 0.05, (group, joint, angle)
+    assert len(MOMENT_ARMS) == 27
+
+
+def test_holding_a_load_needs_elbow_flexion() -> None:
+    """Forearm horizontal, upper arm hanging, 5 kg in the hand: the elbow flexion moment is the
+    weight's and the forearm's moments about the elbow, by hand."""
+    chain = models.upper_limb(70.0, 1.75)
+    fore = chain.links[1]
+    theta = np.array([[-np.pi / 2, 0.0]])
+    load = np.array([[[0.0, -5.0 * 9.81]]])
+    res = chain.inverse_dynamics(theta, 0 * theta, 0 * theta, contact_forces=load)
+    elbow = models.anatomical_moments(chain, res.joint_torque)["elbow flexion"][0]
+    assert elbow == pytest.approx(9.81 * (5.0 * fore.length + fore.mass * fore.com[0]), rel=1e-12)
