@@ -95,6 +95,17 @@ def leg_extension(body_mass: float = 75.0, height: float = 1.75) -> jl.Chain:
 # --- lower limb -----------------------------------------------------------------------------
 
 
+def _limb_options(side: str, lengths: dict[str, float] | None, keys: tuple[str, str]) -> dict[str, float]:
+    """Check a limb preset's ``side`` and ``lengths``; the measured lengths given."""
+    if side not in ("right", "left"):
+        raise ValueError(f"side: expected 'right' or 'left', found {side!r}")
+    given = dict(lengths or {})
+    unknown = sorted(set(given) - set(keys))
+    if unknown:
+        raise ValueError(f"lengths: expected the keys {keys[0]!r} and {keys[1]!r}, found {unknown}")
+    return given
+
+
 def _moment_arm_errors(table: str = "gait10dof18musc") -> dict[tuple[str, str], float]:
     if table == "arm26":
         from jointload._arm26 import MOMENT_ARMS
@@ -152,13 +163,8 @@ def lower_limb(
     their knee moment arms in deep flexion are the least reliable."""
     from jointload._gait10dof18musc import GEOMETRY
 
-    if side not in ("right", "left"):
-        raise ValueError(f"side: expected 'right' or 'left', found {side!r}")
     an.rows("de_leva", sex)  # checks sex
-    given = lengths or {}
-    unknown = sorted(set(given) - {"thigh", "shank"})
-    if unknown:
-        raise ValueError(f"lengths: expected the keys 'thigh' and 'shank', found {unknown}")
+    given = _limb_options(side, lengths, ("thigh", "shank"))
     thigh = an.segment("thigh", body_mass, length=given.get("thigh", 0.245 * height), table="de_leva", sex=sex)
     shank = an.segment("shank", body_mass, length=given.get("shank", 0.246 * height), table="de_leva", sex=sex)
     model = GEOMETRY["segments"]
@@ -227,12 +233,7 @@ def upper_limb(
     model's moment arms (``moment_arms=``). ``side``: as for :func:`lower_limb`."""
     from jointload._arm26 import GEOMETRY
 
-    if side not in ("right", "left"):
-        raise ValueError(f"side: expected 'right' or 'left', found {side!r}")
-    given = lengths or {}
-    unknown = sorted(set(given) - {"upper_arm", "forearm"})
-    if unknown:
-        raise ValueError(f"lengths: expected the keys 'upper_arm' and 'forearm', found {unknown}")
+    given = _limb_options(side, lengths, ("upper_arm", "forearm"))
     upper = an.segment("upper arm", body_mass, length=given.get("upper_arm", 0.186 * height), table="de_leva", sex=sex)
     fore = an.segment("forearm + hand", body_mass, length=given.get("forearm", 0.146 * height))
     model = GEOMETRY["segments"]

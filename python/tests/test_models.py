@@ -167,3 +167,12 @@ def test_holding_a_load_needs_elbow_flexion() -> None:
     res = chain.inverse_dynamics(theta, 0 * theta, 0 * theta, contact_forces=load)
     elbow = models.anatomical_moments(chain, res.joint_torque)["elbow flexion"][0]
     assert elbow == pytest.approx(9.81 * (5.0 * fore.length + fore.mass * fore.com[0]), rel=1e-12)
+
+
+def test_bad_preset_options_say_what_was_expected() -> None:
+    with pytest.raises(ValueError, match="side: expected 'right' or 'left', found 'middle'"):
+        models.lower_limb(70.0, 1.7, side="middle")
+    with pytest.raises(ValueError, match=r"lengths: expected the keys 'upper_arm' and 'forearm', found \['femur'\]"):
+        models.upper_limb(70.0, 1.7, lengths={"femur": 0.4})
+    with pytest.raises(ValueError, match="expected table 'winter' or 'de_leva' and sex 'male' or 'female'"):
+        models.lower_limb(70.0, 1.7, sex="other")

@@ -42,7 +42,9 @@ pub(crate) fn as_f64_array<'py>(
     // What the input is, before any conversion: only real numbers are angles, torques and
     // forces. numpy would turn dates, strings of digits, complex numbers (dropping their
     // imaginary part), booleans and None (as NaN) into float64 without a word.
-    let raw = np.call_method1("asarray", (obj,)).map_err(|e| {
+    // A failed conversion is bad input, but running out of memory or an interrupt is not:
+    // those pass through as they are.
+    let bad = |e: PyErr| {
         if passes_through(&e) {
             return e;
         }
@@ -53,7 +55,8 @@ pub(crate) fn as_f64_array<'py>(
         ));
         err.set_cause(py, Some(e));
         err
-    })?;
+    };
+    let raw = np.call_method1("asarray", (obj,)).map_err(bad)?;
     let dtype = raw.getattr("dtype")?;
     let kind: String = dtype.getattr("kind")?.extract()?;
     if !matches!(kind.as_str(), "f" | "i" | "u") {
@@ -73,19 +76,7 @@ pub(crate) fn as_f64_array<'py>(
     let kwargs = PyDict::new(py);
     kwargs.set_item("dtype", numpy::dtype::<f64>(py))?;
     kwargs.set_item("order", "C")?;
-    let converted = np.call_method("asarray", (&raw,), Some(&kwargs)).map_err(|e| {
-        // Running out of memory or an interrupt is not bad input: let it through as it is.
-        if passes_through(&e) {
-            return e;
-        }
-        let err = InputError::new_err(format!(
-            "{argument}: expected an array-like of real numbers, found {} ({})",
-            type_name(obj),
-            e.value(py)
-        ));
-        err.set_cause(py, Some(e));
-        err
-    })?;
+    let converted = np.call_method("asarray", (&raw,), Some(&kwargs)).map_err(bad)?;
     let mut array = converted
         .cast_into::<PyArrayDyn<f64>>()
         .map_err(|e| PyTypeError::new_err(format!("{argument}: numpy.asarray did not give a float64 array ({e})")))?;
