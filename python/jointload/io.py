@@ -1,0 +1,199 @@
+"""Motion and load files: OpenSim storage (``.mot``, ``.sto``) and CSV, read and written.
+
+OpenSim storage files, the two header versions the field's files come in:
+
+* version 1 (OpenSim 3 and most lab exports): a name line, ``version=1``, ``nRows=…``,
+  ``nColumns=…`` (the time column counted), ``inDegrees=yes|no``, free text, ``endheader``;
+* version 3 (OpenSim 4's writer): ``key=value`` lines (``DataType=double``, ``version=3``,
+  ``OpenSimVersion=…``, ``inDegrees=…``), ``endheader``.
+
+Then one row of column labels, the first ``time``, and one row of numbers per sample, tab- or
+space-separated. Blank lines, padded numbers and Windows line endings are accepted; a row with
+too few or too many values, a label row without ``time`` first, or a time column that does not
+increase is an error naming the line. Angles are left as the file has them: the header's
+``inDegrees`` is reported (``attrs["in_degrees"]``) for the caller, or for the mapping onto a
+chain, to honour.
+
+``read_sto`` and ``read_csv`` return a pandas DataFrame (the columns, ``time`` first; the
+header in ``.attrs``) when pandas is installed, else a :class:`Columns` mapping of column name
+to numpy array with the same ``attrs``. ``write_sto`` and ``write_csv`` take either, or any
+mapping of names to 1-D arrays.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["Columns", "read_csv", "read_sto", "write_csv", "write_sto"]
+
+
+class Columns(dict):  # type: ignore[type-arg]
+    """Column name -> 1-D float64 array, in file order, with the file's header in ``attrs``
+    (what :func:`read_sto` returns when pandas is not installed)."""
+
+    def __init__(self, *args: Any, attrs: dict[str, Any] | None = None, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.attrs: dict[str, Any] = dict(attrs or {})
+
+
+def _table(names: list[str], data: NDArray[np.float64], attrs: dict[str, Any]) -> Any:
+    try:
+        import pandas as pd  # type: ignore[import-untyped, unused-ignore]
+    except ImportError:
+        return Columns({n: data[:, i].copy() for i, n in enumerate(names)}, attrs=attrs)
+    frame = pd.DataFrame({n: data[:, i] for i, n in enumerate(names)})
+    frame.attrs.update(attrs)
+    return frame
+
+
+def _number(text: str, path: str, line: int, column: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"{path}, line {line}: expected a number in column {column!r}, found {text!r}") from None
+
+
+def _rows(path: str, lines: list[tuple[int, str]], names: list[str], sep: str | None) -> NDArray[np.float64]:
+    out = np.empty((len(lines), len(names)))
+    for r, (number, text) in enumerate(lines):
+        values = text.split(sep) if sep else text.split()
+        if sep:
+            values = [v.strip() for v in values]
+        if len(values) != len(names):
+            hint = " (a truncated line?)" if len(values) < len(names) and r == len(lines) - 1 else ""
+            raise ValueError(f"{path}, line {number}: expected {len(names)} values, found {len(values)}{hint}")
+        for c, v in enumerate(values):
+            out[r, c] = _number(v, path, number, names[c])
+    return out
+
+
+def _check_time(path: str, time: NDArray[np.float64], lines: list[tuple[int, str]]) -> None:
+    step = np.diff(time)
+    bad = np.flatnonzero(~(step > 0))
+    if bad.size:
+        i = int(bad[0]) + 1
+        raise ValueError(
+            f"{path}, line {lines[i][0]}: expected increasing time, found {float(time[i])!r} after {float(time[i - 1])!r}"
+        )
+
+
+def read_sto(path: str | os.PathLike[str]) -> Any:
+    """Read an OpenSim ``.mot`` / ``.sto`` file (version 1 or 3 header); see the module
+    docstring. ``attrs``: ``name`` (the first header line, if any), ``version``,
+    ``in_degrees`` (bool, or None when the header does not say), and every ``key=value`` line
+    as a string under ``header``."""
+    path = os.fspath(path)
+    with open(path, encoding="utf-8", newline=None) as f:
+        raw = f.read().splitlines()
+    header: dict[str, str] = {}
+    name = None
+    end = None
+    for i, line in enumerate(raw):
+        text = line.strip()
+        if text.lower() == "endheader":
+            end = i
+            break
+        if "=" in text:
+            key, _, value = text.partition("=")
+            header[key.strip()] = value.strip()
+        elif text and name is None and not header:
+            name = text
+    if end is None:
+        raise ValueError(f"{path}: expected an OpenSim storage header ending in 'endheader', found none")
+    body = [(i + 1, line) for i, line in enumerate(raw[end + 1 :], start=end + 1) if line.strip()]
+    if not body:
+        raise ValueError(f"{path}: expected a row of column labels after 'endheader', found nothing")
+    label_line, label_text = body[0]
+    sep = "\t" if "\t" in label_text else None
+    names = [n.strip() for n in (label_text.split(sep) if sep else label_text.split())]
+    if not names or names[0].lower() != "time":
+        raise ValueError(f"{path}, line {label_line}: expected column labels starting with 'time', found {names[:3]}")
+    data = _rows(path, body[1:], names, sep)
+    in_degrees = header.get("inDegrees")
+    attrs: dict[str, Any] = {
+        "name": name,
+        "version": header.get("version"),
+        "in_degrees": None if in_degrees is None else in_degrees.strip().lower() in ("yes", "true", "1"),
+        "header": header,
+    }
+    if "nRows" in header and header["nRows"].isdigit() and int(header["nRows"]) != len(data):
+        raise ValueError(f"{path}: the header says nRows={header['nRows']}, found {len(data)} rows")
+    if "nColumns" in header and header["nColumns"].isdigit() and int(header["nColumns"]) != len(names):
+        raise ValueError(f"{path}: the header says nColumns={header['nColumns']}, found {len(names)} columns")
+    if len(data) > 1:
+        _check_time(path, data[:, 0], body[1:])
+    return _table(names, data, attrs)
+
+
+def _columns(table: Any) -> tuple[list[str], NDArray[np.float64]]:
+    if hasattr(table, "to_numpy") and hasattr(table, "columns"):
+        names = [str(c) for c in table.columns]
+        data = np.asarray(table.to_numpy(dtype=np.float64))
+    else:
+        if not isinstance(table, Mapping):
+            raise TypeError(f"table: expected a DataFrame or a mapping of names to arrays, found {type(table).__name__}")
+        names = [str(k) for k in table]
+        arrays = [np.asarray(table[k], dtype=np.float64) for k in table]
+        if any(a.ndim != 1 for a in arrays) or len({a.shape for a in arrays}) > 1:
+            raise ValueError("table: expected 1-D columns of one length")
+        data = np.column_stack(arrays) if arrays else np.empty((0, 0))
+    if not names or names[0] != "time":
+        raise ValueError(f"table: expected 'time' as the first column, found {names[:1]}")
+    return names, data
+
+
+def write_sto(
+    path: str | os.PathLike[str],
+    table: Any,
+    *,
+    name: str = "jointload",
+    in_degrees: bool = False,
+    version: int = 1,
+    header: Mapping[str, str] | None = None,
+) -> None:
+    """Write ``table`` (``time`` first) as an OpenSim storage file with a version 1 (default)
+    or version 3 header; ``header`` adds ``key=value`` lines (units, say). Numbers are written
+    with 17 significant digits, so a file read back gives the same floats."""
+    names, data = _columns(table)
+    if version not in (1, 3):
+        raise ValueError(f"version: expected 1 or 3, found {version!r}")
+    lines = []
+    if version == 1:
+        lines += [name, "version=1", f"nRows={len(data)}", f"nColumns={len(names)}"]
+    else:
+        lines += [name, "DataType=double", "version=3", f"nRows={len(data)}", f"nColumns={len(names)}"]
+    lines.append(f"inDegrees={'yes' if in_degrees else 'no'}")
+    lines += [f"{k}={v}" for k, v in (header or {}).items()]
+    lines += ["endheader", "\t".join(names)]
+    lines += ["\t".join(f"{x:.17g}" for x in row) for row in data]
+    with open(os.fspath(path), "w", encoding="utf-8", newline="\n") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+def read_csv(path: str | os.PathLike[str]) -> Any:
+    """Read a comma-separated file with a label row (``time`` first)."""
+    path = os.fspath(path)
+    with open(path, encoding="utf-8", newline=None) as f:
+        raw = [(i + 1, line) for i, line in enumerate(f.read().splitlines()) if line.strip()]
+    if not raw:
+        raise ValueError(f"{path}: expected a row of column labels, found an empty file")
+    names = [n.strip() for n in raw[0][1].split(",")]
+    if names[0].lower() != "time":
+        raise ValueError(f"{path}, line {raw[0][0]}: expected column labels starting with 'time', found {names[:3]}")
+    data = _rows(path, raw[1:], names, ",")
+    if len(data) > 1:
+        _check_time(path, data[:, 0], raw[1:])
+    return _table(names, data, {"name": None, "version": None, "in_degrees": None, "header": {}})
+
+
+def write_csv(path: str | os.PathLike[str], table: Any) -> None:
+    """Write ``table`` (``time`` first) as comma-separated values, 17 significant digits."""
+    names, data = _columns(table)
+    with open(os.fspath(path), "w", encoding="utf-8", newline="\n") as f:
+        f.write(",".join(names) + "\n")
+        for row in data:
+            f.write(",".join(f"{x:.17g}" for x in row) + "\n")
