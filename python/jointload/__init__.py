@@ -82,7 +82,7 @@ from jointload._jointload import (
 )
 from jointload.plot import plot_contributions
 from jointload import anthropometry  # noqa: E402  (it builds Links: after the core types)
-from jointload import io, models  # noqa: E402
+from jointload import io, models, signal  # noqa: E402
 
 __all__ = [
     "CONTRIBUTION_OUTPUTS",
@@ -109,4 +109,5 @@ __all__ = [
     "models",
     "plot_contributions",
     "polar",
+    "signal",
 ]

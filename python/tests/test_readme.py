@@ -14,11 +14,13 @@ BLOCKS = [b for b in re.findall(r"```python\n(.*?)```", README.read_text(encodin
 
 
 def test_the_readme_has_its_runnable_examples() -> None:
-    # The quick start, the mass matrix, moment arms and forward dynamics example, the induced
-    # analysis, and static optimisation.
-    assert len(BLOCKS) == 6
+    # The quick start, the mass matrix, moment arms and forward dynamics example, the subject
+    # models, the segment tables, motion files and filters, the induced analysis, and static
+    # optimisation.
+    assert len(BLOCKS) == 7
 
 
 @pytest.mark.parametrize("block", BLOCKS, ids=[f"block{i}" for i in range(len(BLOCKS))])
-def test_readme_example_runs(block: str) -> None:
+def test_readme_example_runs(block: str, tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)  # an example may write a file
     exec(compile(block, str(README), "exec"), {})
