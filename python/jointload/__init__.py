@@ -82,7 +82,7 @@ from jointload._jointload import (
 )
 from jointload.plot import plot_contributions
 from jointload import anthropometry  # noqa: E402  (it builds Links: after the core types)
-from jointload import io, models, signal  # noqa: E402
+from jointload import io, kinematics, models, signal  # noqa: E402
 
 __all__ = [
     "CONTRIBUTION_OUTPUTS",
@@ -106,6 +106,7 @@ __all__ = [
     "__version__",
     "anthropometry",
     "io",
+    "kinematics",
     "models",
     "plot_contributions",
     "polar",
