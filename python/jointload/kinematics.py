@@ -24,6 +24,7 @@ not the pelvis's muscle attachments.
 
 from __future__ import annotations
 
+import warnings
 from typing import Any, Literal
 
 import numpy as np
@@ -86,6 +87,14 @@ def lower_limb_angles(
         if c is None:
             raise ValueError(f"coordinates: expected a column {what!r} (or /jointset/…/{what}/value), found none")
         found[what] = c * scale
+    if not in_degrees:
+        worst = max(float(np.nanmax(np.abs(v), initial=0.0)) for v in found.values())
+        if worst > 2 * np.pi:
+            warnings.warn(
+                f"coordinates: angles up to {worst:.3g} taken as radians look like degrees; "
+                "pass in_degrees=True (or write inDegrees=yes in the file's header)",
+                stacklevel=2,
+            )
     tilt_column = _column(coordinates, ["pelvis_tilt"])
     tilt = np.zeros_like(found[f"hip_flexion_{s}"]) if tilt_column is None else tilt_column * scale
     knee_flexion = -found[f"knee_angle_{s}"] if family == "gait2392" else found[f"knee_angle_{s}"]

@@ -68,3 +68,14 @@ def test_degrees_paths_and_pelvis_tilt(tmp_path) -> None:
     np.testing.assert_allclose(np.degrees(theta[1]), [-90.651 + 30, -90.0 + 30 - 30, -18.675], atol=1e-9)
     with pytest.raises(ValueError, match="expected a column 'knee_angle_r'"):
         kin.lower_limb_angles({"hip_flexion_r": [0.0], "ankle_angle_r": [0.0]})
+
+
+def test_radians_that_look_like_degrees_warn() -> None:
+    table = {"hip_flexion_r": [0.0, 30.0], "knee_angle_r": [0.0, -60.0], "ankle_angle_r": [0.0, 5.0]}
+    with pytest.warns(UserWarning, match="taken as radians look like degrees"):
+        kin.lower_limb_angles(table)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        kin.lower_limb_angles(table, in_degrees=True)
