@@ -340,3 +340,10 @@ fn named_joints_resolve_and_are_checked() {
     own.links[1].joint = Some("shank".into());
     assert!(Chain::new(own).is_ok());
 }
+
+/// A joint may not carry the base's name, which means the base wherever a body is asked for.
+#[test]
+fn a_joint_named_as_the_base_is_rejected() {
+    let e = model_error(|s| s.links[0].joint = Some("pelvis".into()));
+    assert_eq!(e, Error::DuplicateName { kind: "joints and bodies", name: "pelvis".into(), first: 0, second: 1 });
+}

@@ -623,3 +623,24 @@ fn bad_settings_are_typed_errors() {
     .unwrap_err();
     assert_eq!(e.to_string(), "muscles[0].max_force: expected a value > 0 N, found 0");
 }
+
+/// No joint, or a joint twice, is a typed error (a repeated joint would split its torque
+/// between two reserves and report one).
+#[test]
+fn empty_and_repeated_joints_are_typed_errors() {
+    let chain = Chain::new(ChainSpec {
+        links: vec![Link::new("l", 0.3, 1.0, [0.1, 0.0], 0.01)],
+        muscles: vec![Muscle::new("m", ("base", [0.0, 0.05]), ("l", [0.05, 0.0])).with_max_force(100.0)],
+        ..Default::default()
+    })
+    .unwrap();
+    let (th, z) = ([0.1], [0.0]);
+    let inputs = Inputs::new(&th, &z, &z);
+    let reserves = [10.0];
+    for (joints, found) in [(&[][..], "none"), (&[1, 1][..], "joint 1 twice (at positions 0 and 1)")] {
+        let s = Settings { joints: Some(joints), reserves: Some(&reserves), ..Default::default() };
+        let e = static_optimization(&chain, &inputs, &s).unwrap_err();
+        assert!(matches!(&e, Error::InvalidOption { argument, .. } if argument == "joints"), "{e}");
+        assert!(e.to_string().contains(found), "{e}");
+    }
+}

@@ -60,15 +60,25 @@ def _number(text: str, path: str, line: int, column: str) -> float:
 def _rows(path: str, lines: list[tuple[int, str]], names: list[str], sep: str | None) -> NDArray[np.float64]:
     out = np.empty((len(lines), len(names)))
     for r, (number, text) in enumerate(lines):
-        values = text.split(sep) if sep else text.split()
-        if sep:
-            values = [v.strip() for v in values]
+        # Padding, and a trailing separator, are not values.
+        text = text.strip()
+        if sep == ",":
+            text = text.rstrip(",")
+        values = [v.strip() for v in text.split(sep)] if sep else text.split()
         if len(values) != len(names):
             hint = " (a truncated line?)" if len(values) < len(names) and r == len(lines) - 1 else ""
             raise ValueError(f"{path}, line {number}: expected {len(names)} values, found {len(values)}{hint}")
         for c, v in enumerate(values):
             out[r, c] = _number(v, path, number, names[c])
     return out
+
+
+def _unique(path: str, line: int, names: list[str]) -> None:
+    seen: set[str] = set()
+    for n in names:
+        if n in seen:
+            raise ValueError(f"{path}, line {line}: expected unique column labels, found {n!r} twice")
+        seen.add(n)
 
 
 def _check_time(path: str, time: NDArray[np.float64], lines: list[tuple[int, str]]) -> None:
@@ -109,7 +119,9 @@ def read_sto(path: str | os.PathLike[str]) -> Any:
         raise ValueError(f"{path}: expected a row of column labels after 'endheader', found nothing")
     label_line, label_text = body[0]
     sep = "\t" if "\t" in label_text else None
+    label_text = label_text.strip()
     names = [n.strip() for n in (label_text.split(sep) if sep else label_text.split())]
+    _unique(path, label_line, names)
     if not names or names[0].lower() != "time":
         raise ValueError(f"{path}, line {label_line}: expected column labels starting with 'time', found {names[:3]}")
     data = _rows(path, body[1:], names, sep)
@@ -141,7 +153,7 @@ def _columns(table: Any) -> tuple[list[str], NDArray[np.float64]]:
         if any(a.ndim != 1 for a in arrays) or len({a.shape for a in arrays}) > 1:
             raise ValueError("table: expected 1-D columns of one length")
         data = np.column_stack(arrays) if arrays else np.empty((0, 0))
-    if not names or names[0] != "time":
+    if not names or names[0].lower() != "time":
         raise ValueError(f"table: expected 'time' as the first column, found {names[:1]}")
     return names, data
 
@@ -181,7 +193,8 @@ def read_csv(path: str | os.PathLike[str]) -> Any:
         raw = [(i + 1, line) for i, line in enumerate(f.read().splitlines()) if line.strip()]
     if not raw:
         raise ValueError(f"{path}: expected a row of column labels, found an empty file")
-    names = [n.strip() for n in raw[0][1].split(",")]
+    names = [n.strip() for n in raw[0][1].strip().rstrip(",").split(",")]
+    _unique(path, raw[0][0], names)
     if names[0].lower() != "time":
         raise ValueError(f"{path}, line {raw[0][0]}: expected column labels starting with 'time', found {names[:3]}")
     data = _rows(path, raw[1:], names, ",")

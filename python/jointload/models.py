@@ -144,10 +144,12 @@ def lower_limb(
       the thigh and shank; Winter (2009, Table 4.1) for the foot (de Leva's foot runs from the
       heel, not from the ankle).
     * Muscles: the nine sagittal groups of OpenSim's gait10dof18musc model (Delp et al. 1990,
-      IEEE Trans. Biomed. Eng. 37:757; the model in the opensim-models repository), each from
-      its first to its last path point projected onto the sagittal plane, via points and
-      wrapping dropped, the points scaled with their segment's length; F_max the model's. The
-      module's ``LOWER_LIMB_MOMENT_ARMS`` compares their moment arms with the model's.
+      IEEE Trans. Biomed. Eng. 37:757; the model in the opensim-models repository), each one
+      straight line projected onto the sagittal plane: its first to its last path point, or
+      (hamstrings, biceps femoris short head, gluteus maximus, iliopsoas, tibialis anterior)
+      the part of its path that crosses the joint, whichever is closer to the model's moment
+      arms; via points and wrapping dropped, the points scaled with their segment's length;
+      F_max the model's. ``MOMENT_ARM_ERRORS`` gives the largest difference from the model.
     * A ``ground`` contact on the foot at the ankle: give the ground reaction with
       ``contact_forces=`` and its centre of pressure with ``contact_points=``
       (``contact_point_frame="world"``), or a free moment with ``contact_moments=``.
@@ -158,9 +160,10 @@ def lower_limb(
 
     Moment arms against the model's (OpenSim 4.6, mm, at hip flexion 0/30/60 deg, knee
     flexion 0/45/90 deg, ankle dorsiflexion -20/0/20 deg): ``MOMENT_ARM_ERRORS`` gives the
-    largest difference per muscle and joint, the README the whole table. Straight lines keep
-    the hamstrings' and gastrocnemius' lines where the model wraps them over the knee, so
-    their knee moment arms in deep flexion are the least reliable."""
+    largest difference per muscle and joint, the README the whole table. The knee is the least
+    reliable: the knee flexors in deep flexion (biceps femoris short head 19 mm, hamstrings
+    17 mm at 90 deg), the extensors near extension (vasti and rectus femoris 13 mm) and the
+    gastrocnemius (13 mm), where the model wraps paths and moves the knee centre."""
     from jointload._gait10dof18musc import GEOMETRY
 
     an.rows("de_leva", sex)  # checks sex
@@ -223,14 +226,17 @@ def upper_limb(
       Eng. 33:829; the opensim-models repository): ``triceps_long``, ``triceps_lateral``,
       ``triceps_medial``, ``biceps_long``, ``biceps_short``, ``brachialis``, each the part of its
       path that crosses its joints as one straight line, scaled with its segment; F_max the
-      model's. Shoulder flexion: the biceps; extension: the long triceps.
+      model's. At the shoulder the long triceps extends; the biceps heads flex with the arm
+      hanging, and in the model the short head extends at 45 and 90 deg of flexion.
     * A ``hand`` contact at the wrist, for a load held in the hand.
 
     Moment arms against the model's: ``UPPER_LIMB_MOMENT_ARM_ERRORS``, and the README's table.
     The model wraps the triceps over the elbow (straight lines lose about 10-18 mm of its
     moment arm at 120 deg of flexion) and the long biceps over the humeral head (its straight
-    line has the wrong sign at the shoulder with the arm hanging): where those matter, give the
-    model's moment arms (``moment_arms=``). ``side``: as for :func:`lower_limb`."""
+    line has the wrong sign at the shoulder with the arm hanging); the brachialis line passes
+    almost through the elbow at full extension (the wrong sign there, 18 mm off). Where those
+    matter, give the model's moment arms (``moment_arms=``). ``side``: as for
+    :func:`lower_limb`."""
     from jointload._arm26 import GEOMETRY
 
     given = _limb_options(side, lengths, ("upper_arm", "forearm"))

@@ -48,17 +48,15 @@ def design_cutoff(cutoff: float, fs: float, order: int = 2) -> float:
         raise ValueError(f"cutoff: expected a frequency in (0, {fs / 2:g}) Hz (below Nyquist), found {cutoff!r}")
     c = (math.sqrt(2.0) - 1.0) ** (1.0 / (2 * order))
     warped = math.tan(math.pi * cutoff / fs) / c
-    design = fs / math.pi * math.atan(warped)
-    if not design < fs / 2:
-        raise ValueError(f"cutoff: {cutoff!r} Hz is too close to Nyquist ({fs / 2:g} Hz) for a two-pass filter")
-    return design
+    return fs / math.pi * math.atan(warped)
 
 
 def lowpass(
     x: ArrayLike, fs: float, cutoff: float, *, order: int = 2, axis: int = 0
 ) -> NDArray[np.float64]:
     """Zero-lag Butterworth low-pass of ``x`` sampled at ``fs`` Hz along ``axis``, 3 dB down at
-    ``cutoff`` Hz after both passes. Edges are padded by reflection (scipy's filtfilt)."""
+    ``cutoff`` Hz after both passes. Edges are padded by odd extension (scipy's filtfilt
+    default), which keeps a trend through the ends."""
     ss = _scipy_signal()
     if not (fs > 0 and math.isfinite(fs)):
         raise ValueError(f"fs: expected a sampling rate > 0 Hz, found {fs!r}")
@@ -131,6 +129,8 @@ def derivative(
         ss = _scipy_signal()
         if window % 2 == 0 or window <= polyorder:
             raise ValueError(f"window: expected an odd number of samples > polyorder ({polyorder}), found {window}")
+        if polyorder < order:
+            raise ValueError(f"polyorder: expected at least the derivative's order ({order}), found {polyorder}")
         return np.asarray(ss.savgol_filter(data, window, polyorder, deriv=order, delta=dt, axis=axis), dtype=np.float64)
     if method == "spline":
         from scipy.interpolate import UnivariateSpline  # type: ignore[import-untyped, unused-ignore]

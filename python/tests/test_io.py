@@ -120,3 +120,22 @@ def test_writers_check_the_table(tmp_path) -> None:
         io.write_csv(tmp_path / "x.csv", {"time": [0.0, 1.0], "a": [1.0]})
     with pytest.raises(ValueError, match="version: expected 1 or 3"):
         io.write_sto(tmp_path / "x.sto", {"time": [0.0]}, version=2)
+
+
+def test_trailing_separators_and_padding_are_not_values(tmp_path) -> None:
+    p = tmp_path / "x.mot"
+    p.write_text("name\nversion=1\nendheader\ntime\ta\t\n 0.0 \t 1.5\t\n0.01\t2.5\t\n")
+    t = io.read_sto(p)
+    assert list(t.keys() if isinstance(t, dict) else t.columns) == ["time", "a"]
+    np.testing.assert_array_equal(column(t, "a"), [1.5, 2.5])
+    c = tmp_path / "x.csv"
+    c.write_text("Time,a,\n0,1,\n1,2,\n")
+    np.testing.assert_array_equal(column(io.read_csv(c), "a"), [1.0, 2.0])
+    io.write_csv(tmp_path / "y.csv", io.read_csv(c))  # a "Time" label written back
+
+
+def test_repeated_labels_are_errors(tmp_path) -> None:
+    p = tmp_path / "x.mot"
+    p.write_text("endheader\ntime\ta\ta\n0\t1\t2\n")
+    with pytest.raises(ValueError, match="line 2: expected unique column labels, found 'a' twice"):
+        io.read_sto(p)

@@ -83,3 +83,5 @@ def test_bad_arguments_say_what_was_expected() -> None:
         signal.derivative(np.zeros(5), 10.0, method="magic")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="window: expected an odd number"):
         signal.derivative(np.zeros(50), 10.0, method="savgol", window=10)
+    with pytest.raises(ValueError, match=r"polyorder: expected at least the derivative's order \(2\)"):
+        signal.derivative(np.zeros(50), 10.0, order=2, method="savgol", polyorder=1)

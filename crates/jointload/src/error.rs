@@ -125,8 +125,9 @@ pub enum Error {
     /// Two items of one kind share a name.
     #[error("{kind}: expected unique names, found {name:?} at positions {first} and {second}")]
     DuplicateName {
-        /// `bodies`, `muscles`, `contacts`, `joints`, or `joints and links` (a joint named
-        /// as another link: that link's position, then the position of the joint's link).
+        /// `bodies`, `muscles`, `contacts`, `joints`, `joints and links` (a joint named as
+        /// another link: that link's position, then the position of the joint's link) or
+        /// `joints and bodies` (a joint named as the base: 0, then the joint's link's body).
         kind: &'static str,
         /// The repeated name.
         name: String,

@@ -350,6 +350,15 @@ impl Chain {
                         second: k,
                     });
                 }
+                if *j == spec.base.name {
+                    // The base's name means the base wherever a body is asked for.
+                    return Err(Error::DuplicateName {
+                        kind: "joints and bodies",
+                        name: j.clone(),
+                        first: 0,
+                        second: k + 1,
+                    });
+                }
             }
         }
         check_unique("contacts", spec.contacts.iter().map(|c| c.name.as_str()))?;

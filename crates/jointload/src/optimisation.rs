@@ -24,7 +24,10 @@
 //! per iteration. For p = 2 the dual is piecewise quadratic and the method is an active-set
 //! method: once the set of muscles at their bounds is the optimal one, one Newton step lands
 //! on the optimum exactly (the equality residual is then rounding only); for other p > 1 it
-//! converges superlinearly. When a full step overshoots, the quadratic terms make the dual
+//! converges superlinearly. A sample is optimal when the residual is within 1e-12 of the
+//! largest term of A x, or within 1e-11 once a Newton step no longer changes λ (x_i comes
+//! from s_i = (Aᵀλ)_i, a sum that can cancel, times a curvature that can be large: that is
+//! the rounding floor). When a full step overshoots, the quadratic terms make the dual
 //! piecewise quadratic along it and the step length is its exact maximiser, found from the
 //! breakpoints; otherwise the step is halved.
 //!
@@ -194,6 +197,23 @@ fn problem<'a>(chain: &Chain, big_n: usize, s: &Settings<'a>) -> Result<Problem<
         });
     }
     let joints = crate::contributions::select_joints(chain, s.joints)?;
+    if joints.is_empty() {
+        return Err(Error::InvalidOption {
+            argument: "joints".into(),
+            expected: "at least one joint".into(),
+            found: "none".into(),
+        });
+    }
+    if let Some((i, &k)) = joints.iter().enumerate().find(|(i, k)| joints[..*i].contains(k)) {
+        return Err(Error::InvalidOption {
+            argument: "joints".into(),
+            expected: "each joint once".into(),
+            found: format!(
+                "joint {k} twice (at positions {} and {i})",
+                joints.iter().position(|&j| j == k).unwrap_or(0)
+            ),
+        });
+    }
     let values = |argument: &str, v: &[f64], len: usize, layout: String| -> Result<()> {
         if v.len() != len {
             return Err(Error::shape(argument, Extent::Values(len), Extent::Values(v.len()), layout));
@@ -527,8 +547,9 @@ pub const PROXIMAL_STEPS: usize = 50;
 /// point method: each step solves the problem with the proximal term
 /// Σ_m (F_m − y_m)² / (2 η_m) added about the previous step's forces y (from y = 0), a
 /// quadratic problem of the kind [`solve`] solves exactly; η grows tenfold per step (up to
-/// 10⁸ times the p = 2 curvature). The forces are optimal when the duality gap of the linear
-/// problem closes (to 1e-9 of its terms). Returns the status and the solver iterations of
+/// 10⁶ times the p = 2 curvature). The forces are optimal when the exact solution of the
+/// active set a step reached passes the KKT conditions of the linear problem, or when the
+/// duality gap of the linear problem closes (to 1e-10 of its terms). Returns the status and the solver iterations of
 /// all the steps.
 pub fn solve_linear(qp: &mut Qp, lambda: &mut [f64], w: &mut Work) -> (Status, usize) {
     let m = qp.muscles;
@@ -548,7 +569,6 @@ pub fn solve_linear(qp: &mut Qp, lambda: &mut [f64], w: &mut Work) -> (Status, u
         if status != Status::Optimal {
             return (status, total);
         }
-        eprintln!("step x {:?} lambda {:?} offset {:?} curv {:?}", &w.x, &lambda, &qp.offset, &qp.curv);
         if qp.finish_linear(lambda, w) || qp.gap_closed(lambda, w) {
             return (Status::Optimal, total);
         }
@@ -707,7 +727,6 @@ impl Qp {
             dual -= conj;
             size += term.abs() + conj + (s * x).abs();
         }
-        eprintln!("gap {} size {}", primal - dual, size);
         // The subproblems meet the equalities only to the rounding of their centres: the
         // forces must meet them as tightly as any other estimate.
         let mut scale = self.b[..j].iter().fold(0.0f64, |a, b| a.max(b.abs()));
@@ -947,7 +966,6 @@ fn polish<const J: usize>(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> bool {
                     // Beyond a bound: within the tolerance it is that bound, otherwise the
                     // active set is not the optimal one.
                     if y < -tol * f || y > f * (1.0 + tol) {
-                        eprintln!("POLISH free out {y} {f}");
                         return false;
                     }
                     w.state[i] = if y < 0.0 { 0 } else { 2 };
@@ -1075,7 +1093,8 @@ fn exact_step<const J: usize>(qp: &Qp, lambda: &[f64], w: &mut Work) -> f64 {
         let x0 = y.clamp(0.0, f);
         d0 -= sigma * x0;
         // Where y(t) crosses 0 and F (t > 0): entering or leaving the linear part.
-        let inside = y > 0.0 && y < f;
+        // Inside, or on a bound and moving in (the cold start λ = 0 puts every muscle at y = 0).
+        let inside = (y > 0.0 && y < f) || (y == 0.0 && dy > 0.0) || (y == f && dy < 0.0);
         if inside {
             rate += sigma * dy;
         }
