@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 import jointload as jl
+from jointload import _arm26, _gait10dof18musc
 from jointload import anthropometry as an
 
 __all__ = [
@@ -95,6 +96,20 @@ def leg_extension(body_mass: float = 75.0, height: float = 1.75) -> jl.Chain:
 # --- lower limb -----------------------------------------------------------------------------
 
 
+def _scaled_muscles(geometry: list[dict], bodies: dict[str, tuple[str, float]]) -> list[jl.Muscle]:
+    """A generated model's straight-line muscles on the chain: each end's body renamed and its
+    point scaled as ``bodies`` says (model body -> (chain body, the segment's length ratio))."""
+
+    def at(end: dict) -> tuple[str, tuple[float, float]]:
+        name, k = bodies[end["body"]]
+        return name, (end["point"][0] * k, end["point"][1] * k)
+
+    return [
+        jl.Muscle(m["group"], origin=at(m["origin"]), insertion=at(m["insertion"]), max_force=m["max_force"])
+        for m in geometry
+    ]
+
+
 def _limb_options(side: str, lengths: dict[str, float] | None, keys: tuple[str, str]) -> dict[str, float]:
     """Check a limb preset's ``side`` and ``lengths``; the measured lengths given."""
     if side not in ("right", "left"):
@@ -106,21 +121,16 @@ def _limb_options(side: str, lengths: dict[str, float] | None, keys: tuple[str, 
     return given
 
 
-def _moment_arm_errors(table: str = "gait10dof18musc") -> dict[tuple[str, str], float]:
-    if table == "arm26":
-        from jointload._arm26 import MOMENT_ARMS
-    else:
-        from jointload._gait10dof18musc import MOMENT_ARMS
-
+def _moment_arm_errors(table: list[tuple[str, str, float, float, float]]) -> dict[tuple[str, str], float]:
     out: dict[tuple[str, str], float] = {}
-    for group, joint, _angle, model, line in MOMENT_ARMS:
+    for group, joint, _angle, model, line in table:
         out[(group, joint)] = max(out.get((group, joint), 0.0), abs(line - model))
     return out
 
 
 # The largest |straight line - OpenSim| moment arm (mm) of each muscle group at each joint it
 # spans, over the angles of jointload._gait10dof18musc.MOMENT_ARMS.
-MOMENT_ARM_ERRORS: dict[tuple[str, str], float] = _moment_arm_errors()
+MOMENT_ARM_ERRORS: dict[tuple[str, str], float] = _moment_arm_errors(_gait10dof18musc.MOMENT_ARMS)
 
 
 def lower_limb(
@@ -164,34 +174,22 @@ def lower_limb(
     reliable: the knee flexors in deep flexion (biceps femoris short head 19 mm, hamstrings
     17 mm at 90 deg), the extensors near extension (vasti and rectus femoris 13 mm) and the
     gastrocnemius (13 mm), where the model wraps paths and moves the knee centre."""
-    from jointload._gait10dof18musc import GEOMETRY
-
+    GEOMETRY = _gait10dof18musc.GEOMETRY
     an.rows("de_leva", sex)  # checks sex
     given = _limb_options(side, lengths, ("thigh", "shank"))
     thigh = an.segment("thigh", body_mass, length=given.get("thigh", 0.245 * height), table="de_leva", sex=sex)
     shank = an.segment("shank", body_mass, length=given.get("shank", 0.246 * height), table="de_leva", sex=sex)
     model = GEOMETRY["segments"]
-    scale = {
-        "pelvis": thigh.length / model["thigh"]["length"],
-        "thigh": thigh.length / model["thigh"]["length"],
-        "shank": shank.length / model["shank"]["length"],
-        "foot": shank.length / model["shank"]["length"],
-    }
-    foot = an.segment("foot", body_mass, length=model["foot"]["length"] * scale["foot"])
+    k_thigh = thigh.length / model["thigh"]["length"]
+    k_shank = shank.length / model["shank"]["length"]
+    foot = an.segment("foot", body_mass, length=model["foot"]["length"] * k_shank)
     links = [thigh.link("thigh", joint="hip"), shank.link("shank", joint="knee"), foot.link("foot", joint="ankle")]
-
-    def at(end: dict) -> tuple[str, tuple[float, float]]:
-        k = scale[end["body"]]
-        return end["body"], (end["point"][0] * k, end["point"][1] * k)
-
-    muscles = [
-        jl.Muscle(m["group"], origin=at(m["origin"]), insertion=at(m["insertion"]), max_force=m["max_force"])
-        for m in GEOMETRY["muscles"]
-    ]
+    bodies = {"pelvis": ("pelvis", k_thigh), "thigh": ("thigh", k_thigh), "shank": ("shank", k_shank),
+              "foot": ("foot", k_shank)}
     return jl.Chain(
         links=links,
         base=jl.Base("pelvis"),
-        muscles=muscles,
+        muscles=_scaled_muscles(GEOMETRY["muscles"], bodies),
         contacts=[jl.Contact("ground", link="foot", point=(0.0, 0.0))],
         gravity=(0.0, -9.81),
     )
@@ -201,7 +199,7 @@ def lower_limb(
 
 # The largest |straight line - OpenSim| moment arm (mm) of each arm26 muscle at each joint it
 # spans, over the angles of jointload._arm26.MOMENT_ARMS.
-UPPER_LIMB_MOMENT_ARM_ERRORS: dict[tuple[str, str], float] = _moment_arm_errors("arm26")
+UPPER_LIMB_MOMENT_ARM_ERRORS: dict[tuple[str, str], float] = _moment_arm_errors(_arm26.MOMENT_ARMS)
 
 
 def upper_limb(
@@ -237,8 +235,7 @@ def upper_limb(
     almost through the elbow at full extension (the wrong sign there, 18 mm off). Where those
     matter, give the model's moment arms (``moment_arms=``). ``side``: as for
     :func:`lower_limb`."""
-    from jointload._arm26 import GEOMETRY
-
+    GEOMETRY = _arm26.GEOMETRY
     given = _limb_options(side, lengths, ("upper_arm", "forearm"))
     upper = an.segment("upper arm", body_mass, length=given.get("upper_arm", 0.186 * height), table="de_leva", sex=sex)
     fore = an.segment("forearm + hand", body_mass, length=given.get("forearm", 0.146 * height))
@@ -246,18 +243,10 @@ def upper_limb(
     k_upper = upper.length / model["upper_arm"]["length"]
     k_fore = fore.length / model["forearm"]["length"]
     bodies = {"base": ("thorax", k_upper), "upper_arm": ("upper_arm", k_upper), "forearm": ("forearm_hand", k_fore)}
-
-    def at(end: dict) -> tuple[str, tuple[float, float]]:
-        name, k = bodies[end["body"]]
-        return name, (end["point"][0] * k, end["point"][1] * k)
-
     return jl.Chain(
         links=[upper.link("upper_arm", joint="shoulder"), fore.link("forearm_hand", joint="elbow")],
         base=jl.Base("thorax"),
-        muscles=[
-            jl.Muscle(m["group"], origin=at(m["origin"]), insertion=at(m["insertion"]), max_force=m["max_force"])
-            for m in GEOMETRY["muscles"]
-        ],
+        muscles=_scaled_muscles(GEOMETRY["muscles"], bodies),
         contacts=[jl.Contact("hand", link="forearm_hand", point=(fore.length, 0.0))],
         gravity=(0.0, -9.81),
     )
