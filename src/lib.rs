@@ -97,6 +97,7 @@ pub fn arb_chain(max_n: usize) -> impl Strategy<Value = Chain> {
                 muscles,
                 contacts,
                 gravity: [gx, gy],
+                metadata: Default::default(),
             })
             .expect("generated chains are valid")
         })

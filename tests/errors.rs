@@ -12,6 +12,7 @@ fn two_links() -> ChainSpec {
         muscles: vec![Muscle::new("rf", ("pelvis", [0.03, 0.05]), ("shank", [0.06, 0.03]))],
         contacts: vec![Contact::new("ankle", "shank", [0.38, 0.0])],
         gravity: [0.0, -9.81],
+        metadata: Default::default(),
     }
 }
 

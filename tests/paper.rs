@@ -188,7 +188,14 @@ fn arb_case(
                         Contact::new(name, b, p)
                     })
                     .collect();
-                let spec = ChainSpec { links, base: Base::new("pelvis", base.0, base.1), muscles, contacts, gravity };
+                let spec = ChainSpec {
+                    links,
+                    base: Base::new("pelvis", base.0, base.1),
+                    muscles,
+                    contacts,
+                    gravity,
+                    metadata: Default::default(),
+                };
                 let contact_points = match frame {
                     0 => None,
                     1 => Some((points, PointFrame::Link)),

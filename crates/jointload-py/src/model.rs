@@ -5,12 +5,13 @@
 //! [`jointload::Chain::new`], when the `Chain` is built, so that an error names the item by its
 //! position in the chain (`links[2].mass`).
 
+use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use jointload::{Attachment, Base, BodyRef, Chain, ChainSpec, Contact, Link, Muscle};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyString, PyTuple, PyType};
+use pyo3::types::{PyDict, PyString, PyTuple, PyType};
 
 use crate::error::{invalid_option, or_replace, passes_through, to_py, InputError, ModelError};
 
@@ -533,6 +534,31 @@ fn items<'py, T: pyo3::PyClass>(
 /// Raises ModelError for non-finite numbers, link masses <= 0, negative lengths, inertias or
 /// base mass, unknown body names or indices, a muscle with both ends on one body, and
 /// duplicate names. The chain is picklable and round-trips through to_json()/from_json().
+/// `metadata=`: None or a mapping of str to str.
+fn extract_metadata(metadata: Option<&Bound<'_, PyAny>>) -> PyResult<BTreeMap<String, String>> {
+    let mut out = BTreeMap::new();
+    let Some(m) = metadata.filter(|m| !m.is_none()) else {
+        return Ok(out);
+    };
+    let Ok(d) = m.cast::<PyDict>() else {
+        return Err(PyTypeError::new_err(format!(
+            "metadata: expected a dict of str to str or None, found {}",
+            type_name(m)
+        )));
+    };
+    for (k, v) in d.iter() {
+        let (Ok(k), Ok(v)) = (k.extract::<String>(), v.extract::<String>()) else {
+            return Err(PyTypeError::new_err(format!(
+                "metadata: expected a dict of str to str, found the item {}: {}",
+                k.repr().map(|r| r.to_string()).unwrap_or_else(|_| type_name(&k)),
+                v.repr().map(|r| r.to_string()).unwrap_or_else(|_| type_name(&v)),
+            )));
+        };
+        out.insert(k, v);
+    }
+    Ok(out)
+}
+
 #[pyclass(frozen, module = "jointload._jointload", name = "Chain")]
 pub struct PyChain {
     pub(crate) inner: Arc<Chain>,
@@ -542,8 +568,8 @@ pub struct PyChain {
 impl PyChain {
     #[new]
     #[pyo3(
-        signature = (links, base = None, muscles = None, contacts = None, gravity = None),
-        text_signature = "(links, base=None, muscles=(), contacts=(), gravity=(0.0, -9.81))"
+        signature = (links, base = None, muscles = None, contacts = None, gravity = None, metadata = None),
+        text_signature = "(links, base=None, muscles=(), contacts=(), gravity=(0.0, -9.81), metadata=None)"
     )]
     fn new(
         links: &Bound<'_, PyAny>,
@@ -551,6 +577,7 @@ impl PyChain {
         muscles: Option<&Bound<'_, PyAny>>,
         contacts: Option<&Bound<'_, PyAny>>,
         gravity: Option<&Bound<'_, PyAny>>,
+        metadata: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let links = items::<PyLink>(Some(links), "links", "Link")?;
         let n = links.len();
@@ -580,8 +607,15 @@ impl PyChain {
             Some(g) => extract_point(g, "gravity")?,
             None => jointload::DEFAULT_GRAVITY,
         };
-        let spec =
-            ChainSpec { links: links.iter().map(|l| l.get().to_core()).collect(), base, muscles, contacts, gravity };
+        let metadata = extract_metadata(metadata)?;
+        let spec = ChainSpec {
+            links: links.iter().map(|l| l.get().to_core()).collect(),
+            base,
+            muscles,
+            contacts,
+            gravity,
+            metadata,
+        };
         Ok(PyChain { inner: Arc::new(Chain::new(spec).map_err(to_py)?) })
     }
 
@@ -639,6 +673,18 @@ impl PyChain {
     fn gravity(&self) -> (f64, f64) {
         let g = self.inner.gravity();
         (g[0], g[1])
+    }
+
+    /// The chain's labels (a dict of str to str; empty unless given): the presets of
+    /// `jointload.models` record which preset and which side they are, which is how
+    /// `jointload.analyze` knows the coordinate columns of a saved model.
+    #[getter]
+    fn metadata<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, v) in &self.inner.spec().metadata {
+            d.set_item(k, v)?;
+        }
+        Ok(d)
     }
 
     /// The links, as given.
@@ -752,7 +798,12 @@ impl PyChain {
             }
             s += "    ";
         }
-        s += &format!("],\n    gravity={},\n)", fmt_point(spec.gravity));
+        s += &format!("],\n    gravity={},\n", fmt_point(spec.gravity));
+        if !spec.metadata.is_empty() {
+            let items: Vec<String> = spec.metadata.iter().map(|(k, v)| format!("{k:?}: {v:?}")).collect();
+            s += &format!("    metadata={{{}}},\n", items.join(", "));
+        }
+        s += ")";
         s
     }
 

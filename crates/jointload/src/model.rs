@@ -13,6 +13,8 @@
 //! A [`ChainSpec`] is the plain description (what users write, and what JSON holds); a
 //! [`Chain`] is a validated, immutable spec with every reference resolved to a body index.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -199,6 +201,11 @@ pub struct ChainSpec {
     /// World-frame gravity, m/s².
     #[serde(default = "default_gravity")]
     pub gravity: [f64; 2],
+    /// Free-form labels the algorithms ignore, kept with the model (a preset records which
+    /// one it is and the subject it was built for, so that a saved model still knows which
+    /// coordinate columns of a motion file belong to it).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub metadata: BTreeMap<String, String>,
 }
 
 impl Default for ChainSpec {
@@ -209,6 +216,7 @@ impl Default for ChainSpec {
             muscles: Vec::new(),
             contacts: Vec::new(),
             gravity: DEFAULT_GRAVITY,
+            metadata: BTreeMap::new(),
         }
     }
 }
