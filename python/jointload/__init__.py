@@ -83,8 +83,10 @@ from jointload._jointload import (
 from jointload.plot import plot_contributions
 from jointload import anthropometry  # noqa: E402  (it builds Links: after the core types)
 from jointload import io, kinematics, models, signal  # noqa: E402
+from jointload.analysis import Analysis, analyze  # noqa: E402
 
 __all__ = [
+    "Analysis",
     "CONTRIBUTION_OUTPUTS",
     "MAX_THREADS",
     "OUTPUT_SPECS",
@@ -104,6 +106,7 @@ __all__ = [
     "ShapeError",
     "StaticOptimization",
     "__version__",
+    "analyze",
     "anthropometry",
     "io",
     "kinematics",

@@ -1,11 +1,15 @@
-"""Command line: ``python -m jointload demo`` and ``python -m jointload landing`` (or the
-``jointload`` console script)."""
+"""Command line: ``python -m jointload demo``, ``python -m jointload landing`` and
+``python -m jointload analyze`` (or the ``jointload`` console script).
+
+Mistakes in the arguments or the files (a missing file, an unknown column, a bad number, an
+output that cannot be written) end with one line naming them on stderr and exit status 2;
+anything else that fails ends with one line and status 1."""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from typing import Callable, Sequence
+from typing import Callable, NoReturn, Sequence
 
 from jointload import __version__
 
@@ -27,6 +31,130 @@ def _positive(what: str, unit: str, allow_zero: bool = False) -> Callable[[str],
         return x
 
     return parse
+
+
+PRESETS = ("lower_limb", "upper_limb", "leg_extension")
+
+ANALYZE_EXAMPLES = """examples:
+  jointload analyze --model lower_limb --body-mass 72 --height 1.78 --kinematics ik.mot \\
+      --grf grf.mot --plate 1=ground -o loads.sto --plot loads.png
+  jointload analyze --model my_chain.json --kinematics angles.csv --cutoff none -o loads.csv
+  jointload analyze --model lower_limb --side left --kinematics ik.mot --grf grf.mot \\
+      --plate ground_force_l_=ground --muscles static-optimization -o loads.sto
+"""
+
+
+def _cutoff(text: str) -> float | None:
+    if text.strip().lower() == "none":
+        return None
+    return _positive("cut-off", "Hz")(text)
+
+
+def _plate(text: str) -> tuple[str, str]:
+    key, sep, contact = text.partition("=")
+    if not sep or not contact:
+        raise argparse.ArgumentTypeError(f"--plate: expected PLATE=CONTACT (e.g. 1=ground), found {text!r}")
+    return key, contact
+
+
+def _folder_of(path: str, flag: str) -> str | None:
+    """Why ``path`` cannot be written, or None."""
+    import os
+
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        return f"{flag}: expected a path in an existing folder, found {path!r} ({folder} does not exist)"
+    if not os.access(folder, os.W_OK):
+        return f"{flag}: expected a path in a folder you can write to, found {path!r}"
+    if os.path.isdir(path):
+        return f"{flag}: expected a file path, found the folder {path!r}"
+    return None
+
+
+def _analyze(args: argparse.Namespace, fail: Callable[[str], NoReturn]) -> int:
+    """``jointload analyze``: returns the exit code."""
+    import os
+
+    import numpy as np
+
+    import jointload as jl
+
+    output = args.output
+    if not output.lower().endswith((".sto", ".mot", ".csv")):
+        fail(f"-o: expected a .sto, .mot or .csv path, found {output!r}")
+    for path, flag in ((output, "-o"), (args.plot, "--plot")):
+        if path is not None:
+            reason = _folder_of(path, flag)
+            if reason:
+                fail(reason)
+    if args.plot is not None:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            fail("--plot: needs matplotlib (pip install 'jointload[plot]')")
+    tty = sys.stderr.isatty()
+
+    def progress(stage: str) -> None:
+        if tty:
+            print(f"\r\033[K{stage}…", end="", file=sys.stderr, flush=True)
+
+    try:
+        if args.model in PRESETS:
+            from jointload import models
+
+            if args.model == "leg_extension":
+                chain = models.leg_extension(args.body_mass, args.height)
+            else:
+                builder = models.lower_limb if args.model == "lower_limb" else models.upper_limb
+                chain = builder(args.body_mass, args.height, sex=args.sex, side=args.side)
+        else:
+            if not os.path.isfile(args.model):
+                fail(f"--model: expected a model JSON file or one of {', '.join(PRESETS)}, found {args.model!r}")
+            with open(args.model, encoding="utf-8") as f:
+                chain = jl.Chain.from_json(f.read())
+        progress("reading and filtering")
+        analysis = jl.analyze(
+            chain,
+            args.kinematics,
+            args.grf,
+            plates=dict(args.plate) if args.plate else None,
+            cutoff=args.cutoff,
+            grf_cutoff=args.grf_cutoff,
+            muscles="static_optimization" if args.muscles else None,
+            threads=args.threads,
+            progress=progress,
+        )
+        progress("writing")
+        if output.lower().endswith(".csv"):
+            analysis.to_csv(output)
+        else:
+            analysis.to_sto(output)
+        if args.plot is not None:
+            analysis.plot(args.plot)
+    except (OSError, ValueError, TypeError, UnicodeDecodeError, jl.JointloadError) as e:
+        if tty:
+            print("\r\033[K", end="", file=sys.stderr)
+        fail(str(e).splitlines()[0] if str(e) else type(e).__name__)
+    if tty:
+        print("\r\033[K", end="", file=sys.stderr)
+    t = analysis.time
+    print(f"{len(t)} samples, {t[0]:.3f} to {t[-1]:.3f} s ({analysis.provenance['columns']})")
+    lf = analysis.loads.joint_force_in_link_frame(on="distal")
+    for k, j in enumerate(chain.joint_names):
+        tau, comp, shear = analysis.loads.joint_torque[:, k], lf[:, k, 0], lf[:, k, 1]
+        print(
+            f"  {j}: torque {np.nanmin(tau):.1f} to {np.nanmax(tau):.1f} N m, compression up to {np.nanmax(comp):.0f} N, "
+            f"shear {np.nanmin(shear):.0f} to {np.nanmax(shear):.0f} N"
+        )
+    if analysis.static_optimization is not None:
+        status = analysis.static_optimization.status
+        bad = int(np.sum(status != "optimal"))
+        if bad:
+            print(f"  static optimisation: {bad} of {len(status)} samples not solved (NaN in the file)")
+    print(f"joint loads: {output}")
+    if args.plot is not None:
+        print(f"plot: {args.plot}")
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -56,7 +184,41 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     landing.add_argument("--body-mass", type=mass, default=75.0, metavar="KG", help="body mass (default 75 kg)")
     landing.add_argument("--stature", type=stature, default=1.75, metavar="M", help="stature (default 1.75 m)")
+    analyze = commands.add_parser(
+        "analyze",
+        help="joint loads from an OpenSim motion file (and ground reaction) to a .sto or .csv",
+        description="Joint torques and joint forces from recorded motion: reads the kinematics (and "
+        "the ground reaction), filters both with the same zero-lag low-pass, differentiates, runs "
+        "inverse dynamics (and optionally static optimisation) and writes the loads.",
+        epilog=ANALYZE_EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    analyze.add_argument("--model", required=True, metavar="MODEL",
+                         help=f"a chain's JSON file (Chain.to_json) or a preset: {', '.join(PRESETS)}")
+    analyze.add_argument("--body-mass", type=mass, default=75.0, metavar="KG", help="preset: body mass (default 75 kg)")
+    analyze.add_argument("--height", type=stature, default=1.75, metavar="M", help="preset: height (default 1.75 m)")
+    analyze.add_argument("--sex", choices=("male", "female"), default="male", help="preset: de Leva's table (default male)")
+    analyze.add_argument("--side", choices=("right", "left"), default="right", help="preset: which limb (default right)")
+    analyze.add_argument("--kinematics", required=True, metavar="PATH", help="the motion: .mot/.sto (OpenSim) or .csv")
+    analyze.add_argument("--grf", metavar="PATH", help="the ground reaction: an OpenSim external-loads .mot")
+    analyze.add_argument("--plate", action="append", type=_plate, metavar="PLATE=CONTACT",
+                         help="route a force plate (1, r, or its prefix 1_ground_force_) to a contact; repeatable")
+    analyze.add_argument("--cutoff", type=_cutoff, default=6.0, metavar="HZ",
+                         help="low-pass cut-off for the kinematics, Hz, or 'none' (default 6)")
+    analyze.add_argument("--grf-cutoff", type=_positive("cut-off", "Hz"), default=None, metavar="HZ",
+                         help="low-pass cut-off for the ground reaction (default: the same as --cutoff)")
+    analyze.add_argument("--muscles", choices=("static-optimization",), default=None,
+                         help="estimate the muscle forces and include them in the joint forces")
+    analyze.add_argument("--threads", type=int, default=None, metavar="N", help="worker threads (default: all cores)")
+    analyze.add_argument("-o", "--output", required=True, metavar="PATH", help="where to write the loads (.sto, .mot or .csv)")
+    analyze.add_argument("--plot", metavar="PATH", help="also write a PNG of the joint torques and the knee's forces")
     args = parser.parse_args(argv)
+    if args.command == "analyze":
+        def fail(message: str) -> NoReturn:
+            print(f"jointload analyze: error: {message}", file=sys.stderr)
+            raise SystemExit(2)
+
+        return _analyze(args, fail)
     if args.command == "landing":
         from jointload.landing import report as landing_report
 

@@ -23,6 +23,10 @@ from typing import Any
 GEOMETRY: dict[str, Any] = {
     # Absolute link angles (deg) of thigh, shank and foot in the model's default pose.
     "default_angles_deg": [-90.651, -90.0, -18.675],
+    # The hip centre in the pelvis frame (hip_r's parent offset frame, read with OpenSim 4.6
+    # from the same file; x forward, y up, the model's z of 0.0835 dropped), m: where J_1 sits
+    # relative to the pelvis origin that pelvis_tx and pelvis_ty place.
+    "hip_in_pelvis": [-0.0707, -0.0661],
     "segments": {"thigh": {"length": 0.39585}, "shank": {"length": 0.43}, "foot": {"length": 0.13726}},
     "muscles": [
         {"group": "hamstrings", "osim": "hamstrings_r", "max_force": 2700.0, "line": "crossing", "origin": {"body": "pelvis", "point": [-0.05526, -0.03647]}, "insertion": {"body": "shank", "point": [0.036, -0.0301]}, "spans": [1, 2]},

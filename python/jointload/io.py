@@ -14,6 +14,10 @@ increase is an error naming the line. Angles are left as the file has them: the 
 ``inDegrees`` is reported (``attrs["in_degrees"]``) for the caller, or for the mapping onto a
 chain, to honour.
 
+:func:`force_plates` finds the force plates of a ground-reaction file (force, centre of
+pressure and free moment per plate). :func:`read_table` reads either format by the file's
+suffix.
+
 ``read_sto`` and ``read_csv`` return a pandas DataFrame (the columns, ``time`` first; the
 header in ``.attrs``) when pandas is installed, else a :class:`Columns` mapping of column name
 to numpy array with the same ``attrs``. ``write_sto`` and ``write_csv`` take either, or any
@@ -23,12 +27,14 @@ mapping of names to 1-D arrays.
 from __future__ import annotations
 
 import os
+import re
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Columns", "read_csv", "read_sto", "write_csv", "write_sto"]
+__all__ = ["Columns", "Plate", "force_plates", "read_csv", "read_sto", "read_table", "write_csv", "write_sto"]
 
 
 class Columns(dict):  # type: ignore[type-arg]
@@ -203,6 +209,12 @@ def read_csv(path: str | os.PathLike[str]) -> Any:
     return _table(names, data, {"name": None, "version": None, "in_degrees": None, "header": {}})
 
 
+def read_table(path: str | os.PathLike[str]) -> Any:
+    """Read a ``.csv`` file with :func:`read_csv` and anything else (``.mot``, ``.sto``) with
+    :func:`read_sto`."""
+    return read_csv(path) if os.fspath(path).lower().endswith(".csv") else read_sto(path)
+
+
 def write_csv(path: str | os.PathLike[str], table: Any) -> None:
     """Write ``table`` (``time`` first) as comma-separated values, 17 significant digits."""
     names, data = _columns(table)
@@ -210,3 +222,74 @@ def write_csv(path: str | os.PathLike[str], table: Any) -> None:
         f.write(",".join(names) + "\n")
         for row in data:
             f.write(",".join(f"{x:.17g}" for x in row) + "\n")
+
+
+# --- ground reaction ---------------------------------------------------------------------------
+
+_PLATE_COLUMN = re.compile(
+    r"^(?:(?P<prefix>[^_]+)_)?ground_(?P<kind>force|torque|moment)_(?:(?P<infix>[^_]+)_)?(?P<what>v|p|m)?(?P<axis>[xyz])$"
+)
+
+
+@dataclass(frozen=True)
+class Plate:
+    """One force plate's columns of a ground-reaction file, in the file's (OpenSim ground)
+    frame: ``force`` (N, 3) N, ``point`` (N, 3) the centre of pressure, m, and ``torque``
+    (N, 3) the free moment about it, N·m. ``columns`` names the columns each came from
+    (missing point or torque columns read as zeros and are named None)."""
+
+    key: str
+    force: NDArray[np.float64]
+    point: NDArray[np.float64]
+    torque: NDArray[np.float64]
+    columns: dict[str, tuple[str | None, str | None, str | None]]
+
+
+def force_plates(table: Any) -> dict[str, Plate]:
+    """The force plates of a ground-reaction table (from :func:`read_sto`), by key.
+
+    OpenSim's external-loads files name a plate's columns ``<prefix>ground_force_v{x,y,z}``
+    (force), ``<prefix>ground_force_p{x,y,z}`` (centre of pressure) and
+    ``<prefix>ground_torque_{x,y,z}`` (free moment about the centre of pressure), all in the
+    ground frame (Y up). The sagittal plane needs ``v{x,y}``; the other columns read as zeros
+    when absent. Plates are numbered by a prefix (``ground_force_vx`` is plate ``""``,
+    ``1_ground_force_vx`` plate ``"1"``) or named by a side infix (``ground_force_r_vx`` is
+    plate ``"r"``); the key is that prefix or infix. A plate without ``vx`` or ``vy`` is an
+    error naming the missing column."""
+    names = [str(c) for c in (table.columns if hasattr(table, "columns") else table.keys())]
+    found: dict[str, dict[str, str]] = {}
+    for name in names:
+        m = _PLATE_COLUMN.match(name)
+        if m is None:
+            continue
+        key = m.group("prefix") or m.group("infix") or ""
+        what = m.group("what") or ""
+        kind = "force" if (m.group("kind") == "force" and what == "v") else "point" if what == "p" else "torque"
+        if m.group("kind") == "force" and what not in ("v", "p"):
+            continue
+        found.setdefault(key, {})[kind + m.group("axis")] = name
+    plates: dict[str, Plate] = {}
+    for key, cols in found.items():
+        n = len(np.asarray(table[names[0]]))
+        for axis in "xy":
+            if "force" + axis not in cols:
+                if not key:
+                    expected = f"ground_force_v{axis}"
+                elif any(c.startswith(f"{key}_ground") for c in cols.values()):
+                    expected = f"{key}_ground_force_v{axis}"
+                else:
+                    expected = f"ground_force_{key}_v{axis}"
+                raise ValueError(f"grf: plate {key!r}: expected a column {expected!r}, found only {sorted(cols.values())}")
+
+        def get(kind: str) -> tuple[NDArray[np.float64], tuple[str | None, str | None, str | None]]:
+            labels = tuple(cols.get(kind + a) for a in "xyz")
+            data = np.column_stack(
+                [np.asarray(table[c], dtype=np.float64) if c is not None else np.zeros(n) for c in labels]
+            )
+            return data, labels  # type: ignore[return-value]
+
+        force, f_cols = get("force")
+        point, p_cols = get("point")
+        torque, t_cols = get("torque")
+        plates[key] = Plate(key, force, point, torque, {"force": f_cols, "point": p_cols, "torque": t_cols})
+    return plates

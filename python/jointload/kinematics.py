@@ -63,12 +63,14 @@ def lower_limb_angles(
     side: Literal["right", "left"] = "right",
     family: Literal["gait2392", "rajagopal2015"] | None = None,
     in_degrees: bool | None = None,
+    name: str = "coordinates",
 ) -> tuple[NDArray[np.float64], str]:
     """The absolute angles (N, 3) of ``jointload.models.lower_limb``'s thigh, shank and foot
     from OpenSim coordinates (a table from ``jointload.io.read_sto``, or any mapping of column
     names to arrays), and the model family used. Angles in degrees when ``in_degrees`` (default:
     the table's ``attrs["in_degrees"]``, else radians). A missing ``pelvis_tilt`` is taken as 0;
-    a missing hip, knee or ankle column is a ValueError naming it."""
+    a missing hip, knee or ankle column is a ValueError naming it (and the table as ``name``
+    says: a file's path, say)."""
     from jointload._gait10dof18musc import GEOMETRY
 
     s = {"right": "r", "left": "l"}.get(side)
@@ -85,13 +87,13 @@ def lower_limb_angles(
     for what in (f"hip_flexion_{s}", f"knee_angle_{s}", f"ankle_angle_{s}"):
         c = _column(coordinates, [what])
         if c is None:
-            raise ValueError(f"coordinates: expected a column {what!r} (or /jointset/…/{what}/value), found none")
+            raise ValueError(f"{name}: expected a column {what!r} (or /jointset/…/{what}/value), found none")
         found[what] = c * scale
     if not in_degrees:
         worst = max(float(np.nanmax(np.abs(v), initial=0.0)) for v in found.values())
         if worst > 2 * np.pi:
             warnings.warn(
-                f"coordinates: angles up to {worst:.3g} taken as radians look like degrees; "
+                f"{name}: angles up to {worst:.3g} taken as radians look like degrees; "
                 "pass in_degrees=True (or write inDegrees=yes in the file's header)",
                 stacklevel=2,
             )

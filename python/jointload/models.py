@@ -90,6 +90,7 @@ def leg_extension(body_mass: float = 75.0, height: float = 1.75) -> jl.Chain:
                       insertion=("shank_foot", SEMIMEMBRANOSUS_INSERTION), max_force=SEMIMEMBRANOSUS_MAX),
         ],
         contacts=[jl.Contact("ankle_weight", link="shank_foot", point=(length, 0.0))],
+        metadata={"model": "leg_extension", "body_mass": f"{body_mass:g}", "height": f"{height:g}"},
     )
 
 
@@ -119,6 +120,11 @@ def _limb_options(side: str, lengths: dict[str, float] | None, keys: tuple[str, 
     if unknown:
         raise ValueError(f"lengths: expected the keys {keys[0]!r} and {keys[1]!r}, found {unknown}")
     return given
+
+
+def _metadata(model: str, body_mass: float, height: float, sex: str, side: str) -> dict[str, str]:
+    """What a preset records in ``Chain.metadata``: which preset, for whom, which side."""
+    return {"model": model, "body_mass": f"{body_mass:g}", "height": f"{height:g}", "sex": sex, "side": side}
 
 
 def _moment_arm_errors(table: list[tuple[str, str, float, float, float]]) -> dict[tuple[str, str], float]:
@@ -165,7 +171,9 @@ def lower_limb(
       (``contact_point_frame="world"``), or a free moment with ``contact_moments=``.
 
     ``side`` is "right" or "left": the sagittal projection is the same for both (a left limb
-    seen from the left faces +X too). ``lengths``: measured ``{"thigh": m, "shank": m}``
+    seen from the left faces +X too), and the chain records it (``chain.metadata``, with the
+    preset's name and the subject), so that :func:`jointload.analyze` reads that side's
+    coordinates (``hip_flexion_l``, …) from a motion file. ``lengths``: measured ``{"thigh": m, "shank": m}``
     (hip to knee centre, knee centre to ankle) instead of the stature fractions.
 
     Moment arms against the model's (OpenSim 4.6, mm, at hip flexion 0/30/60 deg, knee
@@ -192,6 +200,7 @@ def lower_limb(
         muscles=_scaled_muscles(GEOMETRY["muscles"], bodies),
         contacts=[jl.Contact("ground", link="foot", point=(0.0, 0.0))],
         gravity=(0.0, -9.81),
+        metadata=_metadata("lower_limb", body_mass, height, sex, side),
     )
 
 
@@ -249,6 +258,7 @@ def upper_limb(
         muscles=_scaled_muscles(GEOMETRY["muscles"], bodies),
         contacts=[jl.Contact("hand", link="forearm_hand", point=(fore.length, 0.0))],
         gravity=(0.0, -9.81),
+        metadata=_metadata("upper_limb", body_mass, height, sex, side),
     )
 
 
