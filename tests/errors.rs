@@ -111,6 +111,24 @@ fn the_model_round_trips_through_json_and_is_validated_when_read() {
     assert!(e.to_string().contains("links[0].mass: expected a mass > 0 kg, found 0"), "{e}");
 }
 
+#[test]
+fn metadata_is_kept_with_the_model_and_absent_when_empty() {
+    let plain = Chain::new(two_links()).unwrap();
+    let json = serde_json::to_string(&plain).unwrap();
+    assert!(!json.contains("metadata"), "{json}");
+    let mut spec = two_links();
+    spec.metadata.insert("side".into(), "left".into());
+    spec.metadata.insert("model".into(), "lower_limb".into());
+    let labelled = Chain::new(spec).unwrap();
+    let json = serde_json::to_string(&labelled).unwrap();
+    assert!(json.ends_with(r#""metadata":{"model":"lower_limb","side":"left"}}"#), "{json}");
+    let back: Chain = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, labelled);
+    assert_eq!(back.spec().metadata["side"], "left");
+    // Labels count in equality: the same bodies with other labels are another model.
+    assert_ne!(labelled, plain);
+}
+
 fn shape_error(r: jointload::Result<impl std::fmt::Debug>, argument: &str) -> Error {
     let e = r.expect_err("the input should be rejected");
     assert_eq!(e.kind(), ErrorKind::Shape, "{e}");

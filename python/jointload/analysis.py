@@ -392,6 +392,13 @@ class Analysis:
         bottom.set_ylabel("joint force (N)")
         bottom.set_xlabel("time (s)")
         bottom.legend(loc="best")
+        threshold = max(float(self.provenance.get("grf_threshold_n", 20.0)), 1.0)
+        loaded = np.any(self.contact_forces[..., 1] >= threshold, axis=-1) if self.contact_forces.size else None
+        if loaded is not None and loaded.any():
+            for ax in (top, bottom):
+                ax.fill_between(self.time, 0, 1, where=loaded, transform=ax.get_xaxis_transform(), color="0.92",
+                                zorder=0, label="ground reaction on" if ax is bottom else None)
+            bottom.legend(loc="best")
         source = "static optimisation muscle forces" if self.static_optimization is not None else "no muscle forces"
         fig.suptitle(f"Joint loads ({source}; filtered at {self.provenance.get('cutoff_hz')} Hz)")
         if path is not None:

@@ -412,3 +412,51 @@ def test_io_force_plates_by_number_and_by_side():
     with pytest.raises(ValueError, match="plate '1': expected a column '1_ground_force_vy'"):
         jio.force_plates(table)
     assert math.isclose(float(plates[""].point[0, 0]), 2.0)
+
+
+# --- the worked example ------------------------------------------------------------------------
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[2]
+
+
+def worked_example_numbers(folder) -> dict[str, str]:
+    """The README's worked-example table, recomputed: the example script's files through the
+    command line's analysis, and the exact trial through the same static optimisation."""
+    done = subprocess.run([sys.executable, str(ROOT / "examples" / "gait_trial.py"), str(folder)], capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    tr = walking_trial(noise_deg=0.3, seed=1)
+    a = jl.analyze(jl.models.lower_limb(75.0, 1.75), folder / "ik.mot", folder / "grf.mot", plates={"1": "ground"},
+                   muscles="static_optimization")
+    common = dict(contact_forces=tr.contact_forces, contact_points=tr.contact_points, contact_point_frame="world",
+                  contact_moments=tr.contact_moments, base_acceleration=tr.base_acceleration)
+    so = tr.chain.static_optimization(tr.theta, tr.theta_dot, tr.theta_ddot, **common)
+    ex = tr.chain.inverse_dynamics(tr.theta, tr.theta_dot, tr.theta_ddot, muscle_forces=so.muscle_forces, **common)
+    bw = 75.0 * 9.81
+    stance = (a.time >= 0.0) & (a.time <= 0.66)
+    t = a.time[stance]
+    cells = []
+    for loads in (a.loads, ex):
+        knee = loads.joint_force_in_link_frame()[stance, 1]
+        comp, shear, tau = knee[:, 0], knee[:, 1], loads.joint_torque[stance, 1]
+        i, j = int(np.argmax(comp)), int(np.argmax(shear))
+        cells.append({
+            "peak": (f"{comp[i]:.0f} N", f"{comp[i] / bw:.2f}", f"{t[i]:.2f} s"),
+            "first": f"{comp[t < 0.3].max():.0f} N",
+            "shear": f"{shear[j]:.0f} N at {t[j]:.2f} s",
+            "torque": f"{tau.min():.1f} to {tau.max():.1f} N·m".replace("-", "−"),
+        })
+    files, exact = cells
+    return {
+        "peak compression": f"| peak compression | {files['peak'][0]} ({files['peak'][1]} body weights) at "
+        f"{files['peak'][2]} | {exact['peak'][0]} ({exact['peak'][1]}) at {exact['peak'][2]} |",
+        "first": f"| first compression peak (< 0.3 s) | {files['first']} | {exact['first']} |",
+        "shear": f"| peak shear on the tibia (anterior) | {files['shear']} | {exact['shear']} |",
+        "torque": f"| knee torque | {files['torque']} | {exact['torque']} |",
+    }
+
+
+def test_the_readmes_worked_example_table_is_what_the_example_gives(tmp_path):
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    for key, line in worked_example_numbers(tmp_path).items():
+        assert line in readme, f"{key}: the README should say\n{line}"

@@ -482,6 +482,23 @@ def test_round_trips_keep_every_bit_of_numbers_that_need_17_digits() -> None:
             assert c.gravity == chain.gravity and c.base == chain.base
 
 
+def test_metadata_round_trips_and_is_checked() -> None:
+    links = [jl.Link("a", 0.4, 3.0, (0.2, 0.0), 0.04)]
+    chain = jl.Chain(links, metadata={"model": "lower_limb", "side": "left"})
+    assert chain.metadata == {"model": "lower_limb", "side": "left"}
+    for c in (jl.Chain.from_json(chain.to_json()), pickle.loads(pickle.dumps(chain))):
+        assert c == chain and c.metadata == chain.metadata
+    assert jl.Chain(links) != chain and jl.Chain(links).metadata == {}
+    assert 'metadata={"model": "lower_limb", "side": "left"}' in repr(chain)
+    with pytest.raises(TypeError, match="metadata: expected a dict of str to str, found the item 'side': 1"):
+        jl.Chain(links, metadata={"side": 1})
+    with pytest.raises(TypeError, match="metadata: expected a dict of str to str or None, found list"):
+        jl.Chain(links, metadata=["side"])  # type: ignore[arg-type]
+    # The presets say what they are.
+    assert jl.models.lower_limb(70.0, 1.7, side="left").metadata["side"] == "left"
+    assert jl.models.upper_limb(70.0, 1.7).metadata["model"] == "upper_limb"
+
+
 # --- chain properties -------------------------------------------------------------------------
 
 
