@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+from typing import Any
 
 import numpy as np
 import pytest
@@ -428,7 +429,7 @@ def worked_example_numbers(folder) -> dict[str, str]:
     tr = walking_trial(noise_deg=0.3, seed=1)
     a = jl.analyze(jl.models.lower_limb(75.0, 1.75), folder / "ik.mot", folder / "grf.mot", plates={"1": "ground"},
                    muscles="static_optimization")
-    common = dict(contact_forces=tr.contact_forces, contact_points=tr.contact_points, contact_point_frame="world",
+    common: dict[str, Any] = dict(contact_forces=tr.contact_forces, contact_points=tr.contact_points, contact_point_frame="world",
                   contact_moments=tr.contact_moments, base_acceleration=tr.base_acceleration)
     so = tr.chain.static_optimization(tr.theta, tr.theta_dot, tr.theta_ddot, **common)
     ex = tr.chain.inverse_dynamics(tr.theta, tr.theta_dot, tr.theta_ddot, muscle_forces=so.muscle_forces, **common)
