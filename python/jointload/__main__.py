@@ -94,9 +94,24 @@ def _analyze(args: argparse.Namespace, fail: Callable[[str], NoReturn]) -> int:
             fail("--plot: needs matplotlib (pip install 'jointload[plot]')")
     tty = sys.stderr.isatty()
 
+    import time
+
+    started = time.monotonic()
+    stages = ["reading the motion", "filtering and differentiating the motion"]
+    if args.grf:
+        stages.append("reading and filtering the ground reaction")
+    if args.muscles:
+        stages.append("static optimisation")
+    stages += ["inverse dynamics", "writing"]
+
     def progress(stage: str) -> None:
-        if tty:
-            print(f"\r\033[K{stage}…", end="", file=sys.stderr, flush=True)
+        """On a terminal: the stage, a bar of the stages done and the time so far."""
+        if not tty:
+            return
+        done = next((i for i, s in enumerate(stages) if stage.startswith(s)), len(stages) - 1)
+        bar = "#" * (20 * done // len(stages))
+        print(f"\r\033[K[{bar:<20}] {stage}… ({time.monotonic() - started:.1f} s)", end="", file=sys.stderr,
+              flush=True)
 
     try:
         if args.model in PRESETS:
@@ -112,7 +127,6 @@ def _analyze(args: argparse.Namespace, fail: Callable[[str], NoReturn]) -> int:
                 fail(f"--model: expected a model JSON file or one of {', '.join(PRESETS)}, found {args.model!r}")
             with open(args.model, encoding="utf-8") as f:
                 chain = jl.Chain.from_json(f.read())
-        progress("reading and filtering")
         analysis = jl.analyze(
             chain,
             args.kinematics,

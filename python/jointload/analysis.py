@@ -434,6 +434,7 @@ def analyze(
     ``progress``, when given, is called with the name of each stage as it starts (the command
     line shows them on a terminal)."""
     say = progress or (lambda stage: None)
+    say("reading the motion")
     table, where = _load(kinematics, "kinematics")
     time, fs = _time(table, where)
     if muscles not in (None, "static_optimization"):
@@ -453,6 +454,7 @@ def analyze(
     }
     if cutoff is not None:
         provenance["design_cutoff_hz"] = round(js.design_cutoff(cutoff, fs, 2), 6)
+    say("filtering and differentiating the motion")
     if not np.isfinite(theta_raw).all():
         raise ValueError(f"{where}: expected finite angles, found NaN or infinity (fill or cut the gaps first)")
     theta = _filter(theta_raw, fs, cutoff, where)
@@ -472,6 +474,7 @@ def analyze(
     points = np.zeros((time.size, C, 2))
     keep = np.ones(time.size, dtype=bool)
     if grf is not None:
+        say("reading and filtering the ground reaction")
         grf_table, grf_where = _load(grf, "grf")
         grf_time, grf_fs = _time(grf_table, grf_where)
         found = jio.force_plates(grf_table)

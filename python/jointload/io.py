@@ -64,18 +64,31 @@ def _number(text: str, path: str, line: int, column: str) -> float:
 
 
 def _rows(path: str, lines: list[tuple[int, str]], names: list[str], sep: str | None) -> NDArray[np.float64]:
-    out = np.empty((len(lines), len(names)))
+    width = len(names)
+    tokens: list[str] = []
     for r, (number, text) in enumerate(lines):
         # Padding, and a trailing separator, are not values.
         text = text.strip()
         if sep == ",":
             text = text.rstrip(",")
-        values = [v.strip() for v in text.split(sep)] if sep else text.split()
-        if len(values) != len(names):
-            hint = " (a truncated line?)" if len(values) < len(names) and r == len(lines) - 1 else ""
-            raise ValueError(f"{path}, line {number}: expected {len(names)} values, found {len(values)}{hint}")
-        for c, v in enumerate(values):
-            out[r, c] = _number(v, path, number, names[c])
+        values = text.split(sep) if sep else text.split()
+        if len(values) != width:
+            hint = " (a truncated line?)" if len(values) < width and r == len(lines) - 1 else ""
+            raise ValueError(f"{path}, line {number}: expected {width} values, found {len(values)}{hint}")
+        tokens.extend(values)
+    try:
+        # numpy converts the whole table at once; a value that is not a number is then found
+        # line by line, for the message.
+        return np.array(tokens, dtype=np.float64).reshape(len(lines), width)
+    except ValueError:
+        pass
+    out = np.empty((len(lines), width))
+    for r, (number, text) in enumerate(lines):
+        text = text.strip()
+        if sep == ",":
+            text = text.rstrip(",")
+        for c, v in enumerate(text.split(sep) if sep else text.split()):
+            out[r, c] = _number(v.strip(), path, number, names[c])
     return out
 
 
