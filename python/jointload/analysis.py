@@ -182,11 +182,15 @@ def _angles(
         + (" in degrees" if degrees else " in radians")
     )
     position = None
-    if "pelvis_tx" in names or "pelvis_ty" in names:
+    tx, ty, tilt_column = (jk._column(table, [c]) for c in ("pelvis_tx", "pelvis_ty", "pelvis_tilt"))
+    if tx is not None or ty is not None:
         from jointload._gait10dof18musc import GEOMETRY
 
-        pelvis = np.column_stack([_column(table, "pelvis_tx", where), _column(table, "pelvis_ty", where)])
-        tilt = _column(table, "pelvis_tilt", where) * scale if "pelvis_tilt" in names else np.zeros(len(pelvis))
+        if tx is None or ty is None:
+            missing = "pelvis_tx" if tx is None else "pelvis_ty"
+            raise ValueError(f"{where}: expected a column {missing!r} beside the other pelvis translation, found none")
+        pelvis = np.column_stack([tx, ty])
+        tilt = tilt_column * scale if tilt_column is not None else np.zeros(len(pelvis))
         k = chain.links[0].length / GEOMETRY["segments"]["thigh"]["length"]
         hx, hy = (k * v for v in GEOMETRY["hip_in_pelvis"])
         c, sn = np.cos(tilt), np.sin(tilt)

@@ -47,6 +47,8 @@ def relative_angles(absolute: ArrayLike, base: ArrayLike = 0.0) -> NDArray[np.fl
 
 
 def _column(table: Any, names: list[str]) -> NDArray[np.float64] | None:
+    """The first of ``names`` found in ``table``, as a plain column or an OpenSim 4 state
+    path; None when absent."""
     keys = [str(k) for k in (table.columns if hasattr(table, "columns") else table.keys())]
     for name in names:
         for k in keys:

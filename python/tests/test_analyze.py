@@ -82,6 +82,22 @@ def test_link_angle_columns_and_the_base_position(trial):
         exact_analysis(trial, renamed, grf, mapping={"femur": "a"})
 
 
+def test_opensim_4_state_paths_are_read_too(trial):
+    """OpenSim 4 states tables name coordinates by path (/jointset/<joint>/<coordinate>/value)."""
+    plain = {"time": trial.time, **trial.coordinates}
+    joint = {"pelvis_tilt": "ground_pelvis", "pelvis_tx": "ground_pelvis", "pelvis_ty": "ground_pelvis",
+             "hip_flexion_r": "hip_r", "knee_angle_r": "knee_r", "ankle_angle_r": "ankle_r"}
+    paths = {"time": trial.time, **{f"/jointset/{joint[k]}/{k}/value": v for k, v in trial.coordinates.items()}}
+    grf = {"time": trial.grf_time, **trial.grf}
+    a = jl.analyze(trial.chain, plain, grf, plates={"1": "ground"}, in_degrees=True)
+    b = jl.analyze(trial.chain, paths, grf, plates={"1": "ground"}, in_degrees=True)
+    np.testing.assert_array_equal(b.base_acceleration, a.base_acceleration)
+    np.testing.assert_array_equal(b.loads.joint_torque, a.loads.joint_torque)
+    half = {k: v for k, v in plain.items() if k != "pelvis_ty"}
+    with pytest.raises(ValueError, match="expected a column 'pelvis_ty' beside the other pelvis translation"):
+        jl.analyze(trial.chain, half, in_degrees=True)
+
+
 def test_files_and_tables_give_identical_results(trial, files):
     from_files = jl.analyze(trial.chain, *files, plates={"1": "ground"})
     tables = {"time": trial.time, **trial.coordinates}
