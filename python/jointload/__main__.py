@@ -34,6 +34,7 @@ def _positive(what: str, unit: str, allow_zero: bool = False) -> Callable[[str],
 
 
 PRESETS = ("lower_limb", "upper_limb", "leg_extension")
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
 ANALYZE_EXAMPLES = """examples:
   jointload analyze --model lower_limb --body-mass 72 --height 1.78 --kinematics ik.mot \\
@@ -48,6 +49,16 @@ def _cutoff(text: str) -> float | None:
     if text.strip().lower() == "none":
         return None
     return _positive("cut-off", "Hz")(text)
+
+
+def _count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--threads: expected a whole number >= 1, found {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--threads: expected a whole number >= 1, found {n}")
+    return n
 
 
 def _plate(text: str) -> tuple[str, str]:
@@ -82,6 +93,12 @@ def _analyze(args: argparse.Namespace, fail: Callable[[str], NoReturn]) -> int:
     output = args.output
     if not output.lower().endswith((".sto", ".mot", ".csv")):
         fail(f"-o: expected a .sto, .mot or .csv path, found {output!r}")
+    if args.plot is not None and not args.plot.lower().endswith(PLOT_SUFFIXES):
+        fail(f"--plot: expected a {', '.join(PLOT_SUFFIXES)} path, found {args.plot!r}")
+    if args.grf is None:
+        for given, flag in ((args.plate, "--plate"), (args.grf_cutoff, "--grf-cutoff")):
+            if given is not None:
+                fail(f"{flag}: expected with --grf (a ground-reaction file), found no --grf")
     for path, flag in ((output, "-o"), (args.plot, "--plot")):
         if path is not None:
             reason = _folder_of(path, flag)
@@ -135,6 +152,9 @@ def _analyze(args: argparse.Namespace, fail: Callable[[str], NoReturn]) -> int:
             cutoff=args.cutoff,
             grf_cutoff=args.grf_cutoff,
             muscles="static_optimization" if args.muscles else None,
+            mapping=args.mapping,
+            in_degrees=None if args.angles is None else args.angles == "degrees",
+            hip_offset=None if args.hip_offset is None else tuple(args.hip_offset),
             threads=args.threads,
             progress=progress,
         )
@@ -145,10 +165,17 @@ def _analyze(args: argparse.Namespace, fail: Callable[[str], NoReturn]) -> int:
             analysis.to_sto(output)
         if args.plot is not None:
             analysis.plot(args.plot)
-    except (OSError, ValueError, TypeError, UnicodeDecodeError, jl.JointloadError) as e:
+    except (OSError, ValueError, TypeError) as e:  # jointload's errors are ValueErrors
+        # The files' or the arguments' fault: one line, status 2.
         if tty:
             print("\r\033[K", end="", file=sys.stderr)
         fail(str(e).splitlines()[0] if str(e) else type(e).__name__)
+    except Exception as e:  # noqa: BLE001 - anything else failed during the computation: status 1
+        if tty:
+            print("\r\033[K", end="", file=sys.stderr)
+        first = str(e).splitlines()[0] if str(e) else ""
+        print(f"jointload analyze: failed: {type(e).__name__}: {first}", file=sys.stderr)
+        return 1
     if tty:
         print("\r\033[K", end="", file=sys.stderr)
     t = analysis.time
@@ -223,7 +250,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                          help="low-pass cut-off for the ground reaction (default: the same as --cutoff)")
     analyze.add_argument("--muscles", choices=("static-optimization",), default=None,
                          help="estimate the muscle forces and include them in the joint forces")
-    analyze.add_argument("--threads", type=int, default=None, metavar="N", help="worker threads (default: all cores)")
+    analyze.add_argument("--mapping", choices=("gait2392", "rajagopal2015"), default=None,
+                         help="the OpenSim model family the coordinates follow (default: recognised from the columns)")
+    analyze.add_argument("--angles", choices=("degrees", "radians"), default=None,
+                         help="the angle unit (default: the file's inDegrees header, else radians)")
+    analyze.add_argument("--hip-offset", type=float, nargs=2, default=None, metavar=("X", "Y"),
+                         help="the hip centre in the pelvis frame, m (default: gait10dof18musc's, scaled)")
+    analyze.add_argument("--threads", type=_count, default=None, metavar="N", help="worker threads (default: all cores)")
     analyze.add_argument("-o", "--output", required=True, metavar="PATH", help="where to write the loads (.sto, .mot or .csv)")
     analyze.add_argument("--plot", metavar="PATH", help="also write a PNG of the joint torques and the knee's forces")
     args = parser.parse_args(argv)

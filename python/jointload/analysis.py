@@ -54,8 +54,6 @@ from __future__ import annotations
 
 import math
 import os
-import re
-import warnings
 from dataclasses import dataclass, field
 from typing import Any, Callable, Literal, Mapping
 
@@ -89,14 +87,10 @@ def _load(source: Any, what: str) -> tuple[Any, str]:
     raise TypeError(f"{what}: expected a file path, a DataFrame or a mapping of columns, found {type(source).__name__}")
 
 
-def _names(table: Any) -> list[str]:
-    return [str(c) for c in (table.columns if hasattr(table, "columns") else table.keys())]
-
-
 def _time(table: Any, where: str) -> tuple[_Array, float]:
     """The time column (s) and the sampling rate; not increasing, or a gap, is an error naming
     the row."""
-    names = _names(table)
+    names = jio.column_names(table)
     key = next((n for n in names if n.lower() == "time"), None)
     if key is None:
         raise ValueError(f"{where}: expected a 'time' column, found {names[:5]}")
@@ -120,8 +114,8 @@ def _time(table: Any, where: str) -> tuple[_Array, float]:
 
 
 def _column(table: Any, name: str, where: str) -> _Array:
-    if name not in _names(table):
-        raise ValueError(f"{where}: expected a column {name!r}, found none (columns: {_names(table)[:8]}…)")
+    if name not in jio.column_names(table):
+        raise ValueError(f"{where}: expected a column {name!r}, found none (columns: {jio.column_names(table)[:8]}…)")
     return np.asarray(table[name], dtype=np.float64)
 
 
@@ -131,22 +125,15 @@ def _degrees(table: Any, in_degrees: bool | None) -> bool:
     return bool(getattr(table, "attrs", {}).get("in_degrees") or False)
 
 
-def _warn_degrees(theta: _Array, where: str) -> None:
-    worst = float(np.nanmax(np.abs(theta), initial=0.0))
-    if worst > 2 * math.pi:
-        warnings.warn(
-            f"{where}: angles up to {worst:.3g} taken as radians look like degrees; pass in_degrees=True "
-            "(or write inDegrees=yes in the file's header)",
-            stacklevel=3,
-        )
-
-
 def _angles(
-    chain: jl.Chain, table: Any, where: str, mapping: Any, in_degrees: bool | None
+    chain: jl.Chain, table: Any, where: str, mapping: Any, in_degrees: bool | None,
+    hip_offset: tuple[float, float] | None,
 ) -> tuple[_Array, _Array | None, str | None, str]:
     """The absolute link angles (N, n) in rad, joint 1's position (N, 2) or None, the OpenSim
     family used (or None) and how the columns were chosen."""
-    names = set(_names(table))
+    if not (mapping is None or isinstance(mapping, Mapping) or mapping in ("gait2392", "rajagopal2015")):
+        raise ValueError(f"mapping: expected None, a dict of columns, 'gait2392' or 'rajagopal2015', found {mapping!r}")
+    names = set(jio.column_names(table))
     links, base = list(chain.link_names), chain.base_name
     degrees = _degrees(table, in_degrees)
     scale = math.pi / 180.0 if degrees else 1.0
@@ -158,21 +145,23 @@ def _angles(
             raise ValueError(f"mapping: expected keys among the link names {links} and {base!r}_tx/_ty, found {unknown}")
         theta = np.column_stack([_column(table, columns.get(n, n), where) for n in links]) * scale
         if not degrees:
-            _warn_degrees(theta, where)
+            jk.warn_if_degrees(theta, where, stacklevel=4)
         tx, ty = columns.get(f"{base}_tx", f"{base}_tx"), columns.get(f"{base}_ty", f"{base}_ty")
         position = None
         if tx in names or ty in names:
             position = np.column_stack([_column(table, tx, where), _column(table, ty, where)])
+            if not np.isfinite(position).all():
+                raise ValueError(f"{where}: expected a finite {base}_tx and {base}_ty, found NaN or infinity")
         how = "the mapping's columns" if columns else "a column per link name"
         return theta, position, None, how + (" (in degrees)" if degrees else " (in radians)")
     meta = chain.metadata
     if meta.get("model") != "lower_limb":
+        family_note = f" (mapping={mapping!r} names OpenSim coordinates, which only they have)" if mapping else ""
         raise ValueError(
-            f"{where}: expected a column per link {links} (or mapping= naming them), found none of "
-            f"{sorted(set(links) - names)}; OpenSim coordinates are read for jointload.models.lower_limb chains"
+            f"{where}: expected a column per link {links} (or mapping= naming them), found no "
+            f"{sorted(set(links) - names)}; OpenSim coordinates are read for jointload.models.lower_limb "
+            f"chains{family_note}"
         )
-    if mapping is not None and mapping not in ("gait2392", "rajagopal2015"):
-        raise ValueError(f"mapping: expected a dict of columns, 'gait2392' or 'rajagopal2015', found {mapping!r}")
     side = meta.get("side", "right")
     theta, family = jk.lower_limb_angles(table, side=side, family=mapping, in_degrees=degrees, name=where)  # type: ignore[arg-type]
     s = side[0]
@@ -191,8 +180,13 @@ def _angles(
             raise ValueError(f"{where}: expected a column {missing!r} beside the other pelvis translation, found none")
         pelvis = np.column_stack([tx, ty])
         tilt = tilt_column * scale if tilt_column is not None else np.zeros(len(pelvis))
-        k = chain.links[0].length / GEOMETRY["segments"]["thigh"]["length"]
-        hx, hy = (k * v for v in GEOMETRY["hip_in_pelvis"])
+        if hip_offset is None:
+            k = chain.links[0].length / GEOMETRY["segments"]["thigh"]["length"]
+            hx, hy = (k * v for v in GEOMETRY["hip_in_pelvis"])
+        else:
+            hx, hy = hip_offset
+        if not (np.isfinite(pelvis).all() and np.isfinite(tilt).all()):
+            raise ValueError(f"{where}: expected finite pelvis_tx, pelvis_ty and pelvis_tilt, found NaN or infinity")
         c, sn = np.cos(tilt), np.sin(tilt)
         position = pelvis + np.column_stack([c * hx - sn * hy, sn * hx + c * hy])
     return theta, position, family, how
@@ -211,9 +205,7 @@ def _plate_key(given: str, found: Mapping[str, Any]) -> str:
     loads name it ("1_ground_force_", "ground_force_r_", "ground_force_")."""
     key = str(given)
     if key not in found:
-        m = re.fullmatch(r"(?:([^_]+)_)?ground_force_(?:([^_]+)_)?", key)
-        if m is not None:
-            key = m.group(1) or m.group(2) or ""
+        key = jio.plate_key_of(key) or key
     if key not in found:
         listed = ", ".join(repr(k) for k in sorted(found))
         raise ValueError(f"plates: expected a plate among {listed} (or its column prefix), found {given!r}")
@@ -222,6 +214,8 @@ def _plate_key(given: str, found: Mapping[str, Any]) -> str:
 
 def _default_plates(chain: jl.Chain, plates: Mapping[str, Any]) -> dict[str, str]:
     contacts = list(chain.contact_names)
+    if not contacts:
+        raise ValueError("grf: expected a chain with a contact to put the force plates on, found none")
     if len(contacts) != 1:
         raise ValueError(
             f"plates: expected a mapping of force plates to the chain's contacts {contacts}, found none "
@@ -242,8 +236,9 @@ def _default_plates(chain: jl.Chain, plates: Mapping[str, Any]) -> dict[str, str
 class Analysis:
     """What :func:`analyze` computed, sample by sample (N samples, n links, C contacts, M
     muscles): ``time`` (N,) s; ``theta``, ``theta_dot``, ``theta_ddot`` (N, n) the filtered
-    absolute link angles and their derivatives (rad, rad/s, rad/s²); ``base_acceleration``
-    (N, 2) m/s² (None for a fixed base); ``contact_forces`` (N, C, 2) N, ``contact_points``
+    absolute link angles and their derivatives (rad, rad/s, rad/s²); ``base_position`` (N, 2)
+    m, joint 1 in the files' frame (filtered), and ``base_acceleration`` (N, 2) m/s² (both None
+    for a fixed base); ``contact_forces`` (N, C, 2) N, ``contact_points``
     (N, C, 2) m (world frame, from joint 1) and ``contact_moments`` (N, C) N·m, the ground
     reaction as applied; ``loads``, the :class:`jointload.InverseDynamics` result (with the
     estimated muscle forces when ``muscles="static_optimization"``); ``static_optimization``
@@ -255,6 +250,7 @@ class Analysis:
     theta: _Array
     theta_dot: _Array
     theta_ddot: _Array
+    base_position: _Array | None
     base_acceleration: _Array | None
     contact_forces: _Array
     contact_points: _Array
@@ -318,7 +314,6 @@ class Analysis:
         return frame
 
     def _header(self) -> dict[str, str]:
-        cols, units = self.columns()
         out = {"units": "s for time; N m for *_torque and *_moment; N for *_fx, *_fy, *_compression, *_shear, *_force"}
         out.update({f"jointload_{k}": str(v) for k, v in self.provenance.items()})
         return out
@@ -425,6 +420,7 @@ def analyze(
     derivative: Literal["finite", "savgol", "spline"] = "finite",
     grf_threshold: float = 20.0,
     in_degrees: bool | None = None,
+    hip_offset: tuple[float, float] | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> Analysis:
     """Joint loads from recorded motion (and ground reaction); see the module docstring for
@@ -433,7 +429,11 @@ def analyze(
     ``muscles="static_optimization"`` estimates the muscle tensions
     (:meth:`jointload.Chain.static_optimization`, default options) and computes the joint forces
     with them; ``muscles=None`` computes them without muscles. ``formulation`` and ``threads``
-    go to :meth:`jointload.Chain.inverse_dynamics`. Mistakes in the files or the arguments raise
+    go to :meth:`jointload.Chain.inverse_dynamics`; ``"proximal"`` needs the load on the base,
+    so a plate must be routed to a contact on the base. ``hip_offset``: for OpenSim
+    coordinates, the hip centre in the pelvis frame (m, x forward, y up) of the model the file
+    was made with (default: gait10dof18musc's, scaled with the thigh; Rajagopal 2015's and
+    scaled models differ: read it from the model's hip joint). Mistakes in the files or the arguments raise
     ValueError (or FileNotFoundError, TypeError) naming the file, the row or the column.
     ``progress``, when given, is called with the name of each stage as it starts (the command
     line shows them on a terminal)."""
@@ -447,7 +447,15 @@ def analyze(
         raise ValueError(f"cutoff: expected a frequency in (0, {fs / 2:g}) Hz for {where} at {fs:.6g} Hz, found {cutoff!r}")
     if not (grf_threshold >= 0.0 and math.isfinite(grf_threshold)):
         raise ValueError(f"grf_threshold: expected a force >= 0 N, found {grf_threshold!r}")
-    theta_raw, position, family, how = _angles(chain, table, where, mapping, in_degrees)
+    if formulation not in ("distal", "proximal"):
+        raise ValueError(f"formulation: expected 'distal' or 'proximal', found {formulation!r}")
+    fewest = {"finite": 3, "savgol": 11, "spline": 6}
+    if derivative not in fewest:
+        raise ValueError(f"derivative: expected 'finite', 'savgol' or 'spline', found {derivative!r}")
+    if time.size < fewest[derivative]:
+        raise ValueError(f"{where}: expected at least {fewest[derivative]} samples for derivative={derivative!r}, "
+                         f"found {time.size}")
+    theta_raw, position, family, how = _angles(chain, table, where, mapping, in_degrees, hip_offset)
     provenance: dict[str, Any] = {
         "kinematics": where,
         "columns": how,
@@ -494,8 +502,8 @@ def analyze(
         inside = (time >= grf_time[0] - 1e-9) & (time <= grf_time[-1] + 1e-9)
         if not inside.any():
             raise ValueError(
-                f"grf: expected a record overlapping the motion's {time[0]:g}..{time[-1]:g} s, found "
-                f"{grf_time[0]:g}..{grf_time[-1]:g} s"
+                f"grf: expected a record covering some of the motion's samples ({time[0]:g}..{time[-1]:g} s), "
+                f"found {grf_time[0]:g}..{grf_time[-1]:g} s"
             )
         keep &= inside
         for given, contact in routes.items():
@@ -504,12 +512,20 @@ def analyze(
                 raise ValueError(f"plates: expected contacts among {contacts}, found {contact!r} (plate {key!r})")
             plate = found[key]
             f = plate.force[:, :2].copy()
+            bad = np.flatnonzero(~np.isfinite(f).all(axis=1))
+            if bad.size:
+                i = int(bad[0])
+                raise ValueError(f"{grf_where}: plate {key!r}: expected a finite force, found NaN or infinity at row "
+                                 f"{i + 1} (time {grf_time[i]:g} s)")
             moment = plate.point[:, 0] * f[:, 1] - plate.point[:, 1] * f[:, 0] + plate.torque[:, 2]
-            unloaded = ~(f[:, 1] >= grf_threshold)
+            unloaded = f[:, 1] < grf_threshold
             f[unloaded] = 0.0
             moment[unloaded] = 0.0
-            if not (np.isfinite(f).all() and np.isfinite(moment).all()):
-                raise ValueError(f"{grf_where}: plate {key!r} has NaN or infinite values while loaded")
+            bad = np.flatnonzero(~np.isfinite(moment))
+            if bad.size:
+                i = int(bad[0])
+                raise ValueError(f"{grf_where}: plate {key!r}: expected a finite centre of pressure and torque while "
+                                 f"loaded, found NaN or infinity at row {i + 1} (time {grf_time[i]:g} s)")
             load = _filter(np.column_stack([f, moment]), grf_fs, fc, grf_where)
             c = contacts.index(contact)
             for axis in range(3):
@@ -518,15 +534,26 @@ def analyze(
                     forces[:, c, axis] += resampled
                 else:
                     moments[:, c] += resampled
-        # The plates' origin, from joint 1: where each load acts, its moment taken about it.
+        # The file's origin, from joint 1: where each load acts, its moment taken about it.
         points[:] = -hip[:, None, :]
+    if formulation == "proximal":
+        on_base = [name for name, c in zip(chain.contact_names, chain.contacts) if c.link in (0, chain.base_name)]
+        loaded = grf is not None and any(contact in on_base for contact in provenance["plates"].values())
+        if not loaded:
+            raise ValueError(
+                "formulation: 'proximal' takes the joint forces from the base's side, which needs the load on the "
+                f"base; expected a plate routed to a contact on the base (contacts on it: {on_base}), found none; "
+                "use 'distal'"
+            )
     if not keep.all():
         provenance["time_window_s"] = (float(time[keep][0]), float(time[keep][-1]))
     rows = np.flatnonzero(keep)
     time, theta, theta_dot, theta_ddot = (np.ascontiguousarray(a[rows]) for a in (time, theta, theta_dot, theta_ddot))
     forces, points, moments = (np.ascontiguousarray(a[rows]) for a in (forces, points, moments))
+    base_position = None
     if base_acceleration is not None:
         base_acceleration = np.ascontiguousarray(base_acceleration[rows])
+        base_position = np.ascontiguousarray(hip[rows])
     common = dict(contact_forces=forces, contact_points=points, contact_point_frame="world", contact_moments=moments,
                   base_acceleration=base_acceleration)
     so = None
@@ -543,5 +570,5 @@ def analyze(
                                    threads=threads, **common)  # type: ignore[arg-type]
     if family is not None:
         provenance["family"] = family
-    return Analysis(chain, time, theta, theta_dot, theta_ddot, base_acceleration, forces, points, moments, loads, so,
-                    family, provenance)
+    return Analysis(chain, time, theta, theta_dot, theta_ddot, base_position, base_acceleration, forces, points, moments,
+                    loads, so, family, provenance)

@@ -34,7 +34,7 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Columns", "Plate", "force_plates", "read_csv", "read_sto", "read_table", "write_csv", "write_sto"]
+__all__ = ["Columns", "Plate", "column_names", "force_plates", "plate_key_of", "read_csv", "read_sto", "read_table", "write_csv", "write_sto"]
 
 
 class Columns(dict):  # type: ignore[type-arg]
@@ -65,7 +65,7 @@ def _number(text: str, path: str, line: int, column: str) -> float:
 
 def _rows(path: str, lines: list[tuple[int, str]], names: list[str], sep: str | None) -> NDArray[np.float64]:
     width = len(names)
-    tokens: list[str] = []
+    split: list[list[str]] = []
     for r, (number, text) in enumerate(lines):
         # Padding, and a trailing separator, are not values.
         text = text.strip()
@@ -75,21 +75,32 @@ def _rows(path: str, lines: list[tuple[int, str]], names: list[str], sep: str | 
         if len(values) != width:
             hint = " (a truncated line?)" if len(values) < width and r == len(lines) - 1 else ""
             raise ValueError(f"{path}, line {number}: expected {width} values, found {len(values)}{hint}")
-        tokens.extend(values)
+        split.append(values)
     try:
         # numpy converts the whole table at once; a value that is not a number is then found
         # line by line, for the message.
-        return np.array(tokens, dtype=np.float64).reshape(len(lines), width)
+        return np.array(split, dtype=np.float64).reshape(len(lines), width)
     except ValueError:
         pass
     out = np.empty((len(lines), width))
-    for r, (number, text) in enumerate(lines):
-        text = text.strip()
-        if sep == ",":
-            text = text.rstrip(",")
-        for c, v in enumerate(text.split(sep) if sep else text.split()):
+    for r, ((number, _), values) in enumerate(zip(lines, split)):
+        for c, v in enumerate(values):
             out[r, c] = _number(v.strip(), path, number, names[c])
     return out
+
+
+def _read_lines(path: str) -> list[str]:
+    """The file's lines; a file that is not text is an error naming it."""
+    try:
+        with open(path, encoding="utf-8", newline=None) as f:
+            return f.read().splitlines()
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: expected a text file (UTF-8), found bytes that are not, at byte {e.start}") from None
+
+
+def column_names(table: Any) -> list[str]:
+    """The column labels of a DataFrame or a mapping, in order."""
+    return [str(c) for c in (table.columns if hasattr(table, "columns") else table.keys())]
 
 
 def _unique(path: str, line: int, names: list[str]) -> None:
@@ -116,8 +127,7 @@ def read_sto(path: str | os.PathLike[str]) -> Any:
     ``in_degrees`` (bool, or None when the header does not say), and every ``key=value`` line
     as a string under ``header``."""
     path = os.fspath(path)
-    with open(path, encoding="utf-8", newline=None) as f:
-        raw = f.read().splitlines()
+    raw = _read_lines(path)
     header: dict[str, str] = {}
     name = None
     end = None
@@ -162,7 +172,7 @@ def read_sto(path: str | os.PathLike[str]) -> Any:
 
 def _columns(table: Any) -> tuple[list[str], NDArray[np.float64]]:
     if hasattr(table, "to_numpy") and hasattr(table, "columns"):
-        names = [str(c) for c in table.columns]
+        names = column_names(table)
         data = np.asarray(table.to_numpy(dtype=np.float64))
     else:
         if not isinstance(table, Mapping):
@@ -208,8 +218,7 @@ def write_sto(
 def read_csv(path: str | os.PathLike[str]) -> Any:
     """Read a comma-separated file with a label row (``time`` first)."""
     path = os.fspath(path)
-    with open(path, encoding="utf-8", newline=None) as f:
-        raw = [(i + 1, line) for i, line in enumerate(f.read().splitlines()) if line.strip()]
+    raw = [(i + 1, line) for i, line in enumerate(_read_lines(path)) if line.strip()]
     if not raw:
         raise ValueError(f"{path}: expected a row of column labels, found an empty file")
     names = [n.strip() for n in raw[0][1].strip().rstrip(",").split(",")]
@@ -244,6 +253,21 @@ _PLATE_COLUMN = re.compile(
 )
 
 
+_PLATE_PREFIX = re.compile(r"(?:([^_]+)_)?ground_force_(?:([^_]+)_)?")
+
+
+def plate_key(prefix: str | None, infix: str | None = None) -> str:
+    """A plate's key from its column prefix or side infix ("" for neither)."""
+    return prefix or infix or ""
+
+
+def plate_key_of(given: str) -> str | None:
+    """The key of a plate named by its column prefix as OpenSim's external loads write it
+    ("1_ground_force_" -> "1", "ground_force_r_" -> "r", "ground_force_" -> ""), else None."""
+    m = _PLATE_PREFIX.fullmatch(given)
+    return None if m is None else plate_key(m.group(1), m.group(2))
+
+
 @dataclass(frozen=True)
 class Plate:
     """One force plate's columns of a ground-reaction file, in the file's (OpenSim ground)
@@ -269,21 +293,23 @@ def force_plates(table: Any) -> dict[str, Plate]:
     ``1_ground_force_vx`` plate ``"1"``) or named by a side infix (``ground_force_r_vx`` is
     plate ``"r"``); the key is that prefix or infix. A plate without ``vx`` or ``vy`` is an
     error naming the missing column."""
-    names = [str(c) for c in (table.columns if hasattr(table, "columns") else table.keys())]
+    names = column_names(table)
     found: dict[str, dict[str, str]] = {}
     for name in names:
         m = _PLATE_COLUMN.match(name)
         if m is None:
             continue
-        key = m.group("prefix") or m.group("infix") or ""
-        what = m.group("what") or ""
-        kind = "force" if (m.group("kind") == "force" and what == "v") else "point" if what == "p" else "torque"
-        if m.group("kind") == "force" and what not in ("v", "p"):
-            continue
-        found.setdefault(key, {})[kind + m.group("axis")] = name
+        what, axis = m.group("what") or "", m.group("axis")
+        if m.group("kind") == "force":
+            if what not in ("v", "p"):
+                continue
+            kind = "force" if what == "v" else "point"
+        else:
+            kind = "torque"
+        found.setdefault(plate_key(m.group("prefix"), m.group("infix")), {})[kind + axis] = name
     plates: dict[str, Plate] = {}
+    n = len(np.asarray(table[names[0]])) if names else 0
     for key, cols in found.items():
-        n = len(np.asarray(table[names[0]]))
         for axis in "xy":
             if "force" + axis not in cols:
                 if not key:

@@ -30,7 +30,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["absolute_angles", "lower_limb_angles", "relative_angles"]
+__all__ = ["absolute_angles", "lower_limb_angles", "relative_angles", "warn_if_degrees"]
 
 
 def absolute_angles(relative: ArrayLike, base: ArrayLike = 0.0) -> NDArray[np.float64]:
@@ -46,10 +46,23 @@ def relative_angles(absolute: ArrayLike, base: ArrayLike = 0.0) -> NDArray[np.fl
     return np.concatenate([first, np.diff(theta, axis=-1)], axis=-1)
 
 
+def warn_if_degrees(angles: NDArray[np.float64], name: str, stacklevel: int = 2) -> None:
+    """Warn when angles taken as radians exceed 2π in magnitude (they look like degrees)."""
+    worst = float(np.nanmax(np.abs(angles), initial=0.0))
+    if worst > 2 * np.pi:
+        warnings.warn(
+            f"{name}: angles up to {worst:.3g} taken as radians look like degrees; pass in_degrees=True "
+            "(or write inDegrees=yes in the file's header)",
+            stacklevel=stacklevel + 1,
+        )
+
+
 def _column(table: Any, names: list[str]) -> NDArray[np.float64] | None:
     """The first of ``names`` found in ``table``, as a plain column or an OpenSim 4 state
     path; None when absent."""
-    keys = [str(k) for k in (table.columns if hasattr(table, "columns") else table.keys())]
+    from jointload.io import column_names
+
+    keys = column_names(table)
     for name in names:
         for k in keys:
             # A plain coordinate name, or an OpenSim 4 path /jointset/<joint>/<coordinate>/value.
@@ -72,7 +85,8 @@ def lower_limb_angles(
     names to arrays), and the model family used. Angles in degrees when ``in_degrees`` (default:
     the table's ``attrs["in_degrees"]``, else radians). A missing ``pelvis_tilt`` is taken as 0;
     a missing hip, knee or ankle column is a ValueError naming it (and the table as ``name``
-    says: a file's path, say)."""
+    says: a file's path, say). A knee angle of the other family's sign (beyond 20° the other
+    way in 5 % of the samples) warns."""
     from jointload._gait10dof18musc import GEOMETRY
 
     s = {"right": "r", "left": "l"}.get(side)
@@ -92,11 +106,20 @@ def lower_limb_angles(
             raise ValueError(f"{name}: expected a column {what!r} (or /jointset/…/{what}/value), found none")
         found[what] = c * scale
     if not in_degrees:
-        worst = max(float(np.nanmax(np.abs(v), initial=0.0)) for v in found.values())
-        if worst > 2 * np.pi:
+        warn_if_degrees(np.column_stack(list(found.values())), name, stacklevel=3)
+    # Knee flexion is negative in gait2392's files (range -120..10 deg) and positive in Rajagopal
+    # 2015's (about 0..120 deg): a knee well past full extension the other way (20 deg, in 5 %
+    # of the samples) was probably written by the other family.
+    knee = found[f"knee_angle_{s}"]
+    beyond = np.radians(20.0)
+    if knee.size and np.isfinite(knee).any():
+        high, low = float(np.nanpercentile(knee, 95)), float(np.nanpercentile(knee, 5))
+        if (family == "gait2392" and high > beyond) or (family == "rajagopal2015" and low < -beyond):
+            other = "rajagopal2015" if family == "gait2392" else "gait2392"
+            sign, extreme = ("positive", high) if family == "gait2392" else ("negative", low)
             warnings.warn(
-                f"{name}: angles up to {worst:.3g} taken as radians look like degrees; "
-                "pass in_degrees=True (or write inDegrees=yes in the file's header)",
+                f"{name}: knee_angle_{s} reaches {np.degrees(extreme):.0f} deg, flexion {sign} as in {other}'s "
+                f"files, but is read as {family}'s; name the family (mapping=) if that is wrong",
                 stacklevel=2,
             )
     tilt_column = _column(coordinates, ["pelvis_tilt"])

@@ -3,9 +3,9 @@
 Made for trying the pipeline (``jointload analyze``) and for testing it: the motion is given
 by smooth closed-form curves, so its derivatives, and hence the joint loads, are known
 exactly. It is *not* a measured trial: the curves are shaped after the usual adult walking
-pattern (one 1.1 s stride at about 1.3 m/s; the hip flexed about 20° at heel strike and
-extended about 10° at push-off; a knee-flexion bump of about 15° in loading response and
-about 60° in swing; the ankle plantarflexing after heel strike, dorsiflexing through stance
+pattern (one 1.1 s stride at about 1.3 m/s; the hip flexed about 25° at heel strike and
+extended about 10° at 45 % of the stride; a knee-flexion bump of about 15° in loading response
+and about 60° in swing; the ankle plantarflexing after heel strike, dorsiflexing through stance
 and plantarflexing at push-off) and the ground reaction after its usual double-humped shape
 (1.1 body weights at the humps, 0.8 in between, braking then propulsion of 0.2 body weights,
 the centre of pressure moving from the heel to the forefoot), with numbers chosen here.

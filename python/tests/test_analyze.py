@@ -62,6 +62,30 @@ def test_opensim_files_give_the_exact_joint_loads(trial, files):
     np.testing.assert_allclose(a.loads.joint_force[INNER], ex.joint_force[INNER], atol=0.01)
 
 
+def test_gait_coordinates_pose_the_limb_as_opensim_does():
+    """Against OpenSim's own gait10dof18musc in a dozen poses (_opensim_poses, generated with
+    OpenSim 4.6): the hip where OpenSim puts it, and the thigh, shank and foot pointing from
+    joint centre to joint centre as OpenSim's do (within 1.5 deg: the model's knee centre slides
+    a little with flexion, the straight-line chain's does not), for both sides."""
+    from _opensim_poses import PELVIS, POSES
+
+    for row in POSES:
+        tilt, hip, knee, ankle = row["pose"]
+        s = row["side"]
+        chain = jl.models.lower_limb(75.0, 1.75, side="right" if s == "r" else "left",
+                                     lengths={"thigh": 0.39585, "shank": 0.43})  # the model's own size
+        table = {"time": np.arange(12) * 0.01, "pelvis_tilt": np.full(12, float(tilt)), "pelvis_tx": np.full(12, PELVIS[0]),
+                 "pelvis_ty": np.full(12, PELVIS[1]), f"hip_flexion_{s}": np.full(12, float(hip)),
+                 f"knee_angle_{s}": np.full(12, float(knee)), f"ankle_angle_{s}": np.full(12, float(ankle))}
+        a = jl.analyze(chain, table, in_degrees=True, cutoff=None)
+        np.testing.assert_allclose(a.base_position[0], row["hip"], atol=2e-6, err_msg=str(row))
+        for i, (p, d) in enumerate((("hip", "knee"), ("knee", "ankle"), ("ankle", "mtp"))):
+            v = np.subtract(row[d], row[p])
+            expected = math.degrees(math.atan2(v[1], v[0]))
+            got = math.degrees(a.theta[0, i])
+            assert abs((got - expected + 180.0) % 360.0 - 180.0) < 1.5, (row, i, got, expected)
+
+
 def test_link_angle_columns_and_the_base_position(trial):
     # A chain's own link names as columns: absolute angles, and <base>_tx/_ty the hip's position.
     hip = trial.hip_position
@@ -257,8 +281,56 @@ def test_bad_arguments_are_named(trial, files, tmp_path):
     with pytest.raises(ValueError, match=r"expected a column per link \['upper'\]"):
         jl.analyze(chain, ik)
     far = {"time": trial.grf_time + 10.0, **trial.grf}
-    with pytest.raises(ValueError, match="grf: expected a record overlapping"):
+    with pytest.raises(ValueError, match="grf: expected a record covering some of the motion's samples"):
         jl.analyze(trial.chain, ik, far, plates={"1": "ground"})
+    with pytest.raises(ValueError, match="mapping: expected None, a dict of columns, 'gait2392' or 'rajagopal2015'"):
+        jl.analyze(trial.chain, ik, mapping="gait2354")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"mapping='gait2392' names OpenSim coordinates"):
+        jl.analyze(chain, ik, mapping="gait2392")
+    with pytest.raises(ValueError, match="grf: expected a chain with a contact to put the force plates on"):
+        jl.analyze(jl.Chain([jl.Link("thigh", 0.4, 7.0, (0.2, 0.0), 0.1), jl.Link("shank", 0.4, 3.0, (0.2, 0.0), 0.05),
+                             jl.Link("foot", 0.14, 1.0, (0.05, 0.0), 0.004)]),
+                   {"time": trial.time, "thigh": trial.theta[:, 0], "shank": trial.theta[:, 1], "foot": trial.theta[:, 2]},
+                   grf)
+    with pytest.raises(ValueError, match=r"expected at least 11 samples for derivative='savgol', found 8"):
+        jl.analyze(trial.chain, {k: v[:8] for k, v in {"time": trial.time, **trial.coordinates}.items()},
+                   in_degrees=True, cutoff=None, derivative="savgol")
+    with pytest.raises(ValueError, match="formulation: 'proximal' takes the joint forces from the base's side"):
+        jl.analyze(trial.chain, ik, grf, plates={"1": "ground"}, formulation="proximal")
+
+
+def test_non_finite_values_are_errors_naming_where(trial):
+    s = {"time": trial.time, **trial.coordinates}
+    g = {"time": trial.grf_time, **trial.grf}
+    bad = dict(s, pelvis_tx=s["pelvis_tx"].copy())
+    bad["pelvis_tx"][7] = np.nan
+    with pytest.raises(ValueError, match="expected finite pelvis_tx, pelvis_ty and pelvis_tilt"):
+        jl.analyze(trial.chain, bad, in_degrees=True)
+    # A NaN vertical force in stance is not an unloaded plate.
+    nan_force = dict(g, **{"1_ground_force_vy": g["1_ground_force_vy"].copy()})
+    nan_force["1_ground_force_vy"][500] = np.nan
+    with pytest.raises(ValueError, match=r"plate '1': expected a finite force, found NaN or infinity at row 501 "
+                                         r"\(time 0\.3 s\)"):
+        jl.analyze(trial.chain, s, nan_force, plates={"1": "ground"}, in_degrees=True)
+    nan_cop = dict(g, **{"1_ground_force_px": g["1_ground_force_px"].copy()})
+    nan_cop["1_ground_force_px"][400] = np.nan  # loaded
+    nan_cop["1_ground_force_px"][1200] = np.nan  # unloaded: ignored with its zero force
+    with pytest.raises(ValueError, match=r"expected a finite centre of pressure and torque while loaded, found NaN or "
+                                         r"infinity at row 401"):
+        jl.analyze(trial.chain, s, nan_cop, plates={"1": "ground"}, in_degrees=True)
+    nan_cop["1_ground_force_px"][400] = 1.0
+    jl.analyze(trial.chain, s, nan_cop, plates={"1": "ground"}, in_degrees=True)
+
+
+def test_a_knee_of_the_other_familys_sign_warns(trial):
+    s = {"time": trial.time, **trial.coordinates}
+    flexion_positive = dict(s, knee_angle_r=-s["knee_angle_r"])  # Rajagopal's sign, no _beta column
+    with pytest.warns(UserWarning, match="knee_angle_r reaches [0-9]+ deg, flexion positive as in rajagopal2015's files"):
+        jl.analyze(trial.chain, flexion_positive, in_degrees=True)
+    raj = jl.analyze(trial.chain, flexion_positive, in_degrees=True, mapping="rajagopal2015")
+    np.testing.assert_array_equal(raj.theta, jl.analyze(trial.chain, s, in_degrees=True).theta)
+    with pytest.warns(UserWarning, match="knee_angle_r reaches -[0-9]+ deg, flexion negative as in gait2392's files"):
+        jl.analyze(trial.chain, s, in_degrees=True, mapping="rajagopal2015")
 
 
 def test_a_shorter_force_record_keeps_the_common_window(trial, files):
@@ -377,6 +449,11 @@ def test_command_line_writes_what_the_api_computes(trial, files, tmp_path):
         (["--kinematics", "{ik}", "--grf", "{grf}"], "plates: expected which of the file's plates"),
         (["--kinematics", "{truncated}"], "expected 7 values, found 3 (a truncated line?)"),
         (["--kinematics", "{ik}", "--model", "{bad_json}"], "json: expected a chain description"),
+        (["--kinematics", "{ik}", "--plot", "{tmp}/loads.txt"], "--plot: expected a .png, .pdf, .svg path"),
+        (["--kinematics", "{ik}", "--plate", "1=ground"], "--plate: expected with --grf"),
+        (["--kinematics", "{ik}", "--threads", "0"], "--threads: expected a whole number >= 1, found 0"),
+        (["--kinematics", "{binary}"], "expected a text file (UTF-8)"),
+        (["--kinematics", "{tmp}"], "kinematics: expected a motion file, found no file"),
     ],
 )
 def test_command_line_mistakes_exit_2_with_one_line(files, tmp_path, args, message):
@@ -389,9 +466,11 @@ def test_command_line_mistakes_exit_2_with_one_line(files, tmp_path, args, messa
     truncated.write_text("\n".join(text[:-1] + ["\t".join(text[-1].split("\t")[:3])]) + "\n")
     bad_json = tmp_path / "bad.json"
     bad_json.write_text("{\"links\": 3}")
+    binary = tmp_path / "binary.mot"
+    binary.write_bytes(bytes(range(256)) * 4)
     fill = dict(missing=str(tmp_path / "missing.mot"), bad_column=str(bad_column), ik=ik, grf=grf,
                 nowhere=str(tmp_path / "no" / "such" / "loads.sto"), tmp=str(tmp_path), truncated=str(truncated),
-                bad_json=str(bad_json))
+                bad_json=str(bad_json), binary=str(binary))
     full = [a.format(**fill) for a in args]
     if "--model" not in full:
         full = ["--model", "lower_limb", *full]
