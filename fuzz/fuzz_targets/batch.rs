@@ -48,18 +48,27 @@ fuzz_target!(|data: &[u8]| {
         .map(|i| {
             let (l, mass, cx, cy, inertia) = (b.number(), b.number(), b.number(), b.number(), b.number());
             let link = Link::new(format!("l{i}"), l, mass, [cx, cy], inertia);
-            if b.byte() % 4 == 0 { link.with_joint(format!("j{i}")) } else { link }
+            if b.byte() % 4 == 0 {
+                link.with_joint(format!("j{i}"))
+            } else {
+                link
+            }
         })
         .collect();
     let muscles = (0..m)
         .map(|i| {
             let (o, ins) = ((b.byte() as usize) % (n + 1), (b.byte() as usize) % (n + 1));
             let muscle = Muscle::new(format!("m{i}"), (o, [b.number(), b.number()]), (ins, [b.number(), b.number()]));
-            if b.byte() % 2 == 0 { muscle.with_max_force(b.number().abs() * 1000.0) } else { muscle }
+            if b.byte() % 2 == 0 {
+                muscle.with_max_force(b.number().abs() * 1000.0)
+            } else {
+                muscle
+            }
         })
         .collect();
-    let contacts =
-        (0..c).map(|i| Contact::new(format!("c{i}"), (b.byte() as usize) % (n + 1), [b.number(), b.number()])).collect();
+    let contacts = (0..c)
+        .map(|i| Contact::new(format!("c{i}"), (b.byte() as usize) % (n + 1), [b.number(), b.number()]))
+        .collect();
     let spec = ChainSpec {
         links,
         base: Base::new("base", b.number().abs(), [b.number(), b.number()]),
@@ -92,7 +101,8 @@ fuzz_target!(|data: &[u8]| {
     let options = Options { formulation, parallelism: Parallelism::Sequential };
     if let Ok(out) = inverse_dynamics(&chain, &inputs, &options) {
         for s in 0..big_n {
-            let mut sample = out.joint_torque[s * n..(s + 1) * n].iter().chain(&out.joint_force[s * 2 * n..(s + 1) * 2 * n]);
+            let mut sample =
+                out.joint_torque[s * n..(s + 1) * n].iter().chain(&out.joint_force[s * 2 * n..(s + 1) * 2 * n]);
             let finite = sample.clone().all(|x| x.is_finite());
             assert!(finite || sample.all(|x| x.is_nan()), "sample {s} is partly NaN: {out:?}");
         }
@@ -103,6 +113,10 @@ fuzz_target!(|data: &[u8]| {
     let _ = forward_dynamics(&chain, &state, Parallelism::Sequential);
     let constraints: Vec<usize> = if c > 0 && b.byte() % 2 == 0 { vec![0] } else { vec![] };
     let _ = induced(&chain, &state, &constraints, None, Parallelism::Sequential);
-    let settings = Settings { exponent: 1.0 + (b.byte() % 3) as f64 * 0.5, parallelism: Parallelism::Sequential, ..Default::default() };
+    let settings = Settings {
+        exponent: 1.0 + (b.byte() % 3) as f64 * 0.5,
+        parallelism: Parallelism::Sequential,
+        ..Default::default()
+    };
     let _ = static_optimization(&chain, &inputs, &settings);
 });

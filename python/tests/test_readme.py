@@ -24,3 +24,17 @@ def test_the_readme_has_its_runnable_examples() -> None:
 def test_readme_example_runs(block: str, tmp_path, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)  # an example may write a file
     exec(compile(block, str(README), "exec"), {})
+
+
+def test_every_test_the_guarantees_name_exists() -> None:
+    """The README's Guarantees section names the tests that hold each guarantee: they exist."""
+    root = README.parent
+    text = README.read_text(encoding="utf-8")
+    section = text[text.index("## Guarantees") : text.index("## Unique contributions")]
+    named = re.findall(r"`([\w/]+\.(?:py|rs))(?:::(\w+))?`", section)
+    assert len(named) >= 15
+    for path, test in named:
+        file = root / path if "/" in path else root / "python" / "tests" / path
+        assert file.is_file(), path
+        if test:
+            assert re.search(rf"def {test}\(", file.read_text(encoding="utf-8")), f"{path}::{test}"
