@@ -11,14 +11,16 @@ use jointload::dynamics::{forward_dynamics_into, mass_matrix_into, moment_arms_i
 use jointload::error::fmt_shape;
 use jointload::outputs::Dims;
 use jointload::{Chain, Output};
-use numpy::PyArrayDyn;
+use numpy::{PyArrayDyn, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
+use pyo3::types::{PyTuple, PyType};
 
 use crate::arrays::{freeze, internal_error, zeros, Raw};
-use crate::error::{invalid_option, to_py};
+use crate::error::{invalid_option, to_py, InputError};
 use crate::inputs::{convert, Given};
+use crate::model::type_name;
 use crate::options::{parse_point_frame, parse_threads};
+use crate::results::state_array;
 
 /// Compute one output of shape `batch + tail` with `run` (detached) and return it read-only.
 fn compute<'py>(
@@ -134,7 +136,7 @@ pub fn forward_dynamics<'py>(
 
 /// The result of `Chain.forward_dynamics` for a batch: theta_ddot (..., n), the absolute
 /// angular accelerations (rad/s^2) that the loads, the muscle tensions and the applied joint
-/// torques produce, with theta's batch shape `...` in front (read-only).
+/// torques produce, with theta's batch shape `...` in front (read-only). It pickles.
 #[pyclass(frozen, module = "jointload._jointload", name = "ForwardDynamics")]
 pub struct PyForwardDynamics {
     /// (..., n): the angular accelerations, rad/s^2.
@@ -156,6 +158,29 @@ impl PyForwardDynamics {
     #[getter]
     fn n_links(&self) -> usize {
         self.n_links
+    }
+
+    /// Pickling: the accelerations, rebuilt by `_from_state`.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let state = (slf.get().theta_ddot.clone_ref(slf.py()),).into_pyobject(slf.py())?;
+        Ok((slf.get_type().getattr("_from_state")?, state))
+    }
+
+    /// The inverse of `__reduce__`: a result holding theta_ddot (..., n), float64.
+    #[classmethod]
+    fn _from_state(_cls: &Bound<'_, PyType>, theta_ddot: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let shape = match theta_ddot.cast::<PyUntypedArray>() {
+            Ok(a) => a.shape().to_vec(),
+            Err(_) => Vec::new(),
+        };
+        let (&n_links, batch) = shape.split_last().ok_or_else(|| {
+            InputError::new_err(format!(
+                "theta_ddot: expected a float64 array of shape (..., n), found {}",
+                type_name(theta_ddot)
+            ))
+        })?;
+        let theta_ddot = state_array(theta_ddot, "theta_ddot", &shape)?;
+        Ok(PyForwardDynamics { theta_ddot, batch: batch.to_vec(), n_links })
     }
 
     fn __repr__(&self) -> String {

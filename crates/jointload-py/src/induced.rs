@@ -16,14 +16,14 @@ use numpy::prelude::*;
 use numpy::PyArrayDyn;
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyString, PyTuple};
+use pyo3::types::{PyString, PyTuple, PyType};
 
 use crate::arrays::{freeze, internal_error, to_array, view, zeros, Raw};
-use crate::error::{passes_through, to_py};
+use crate::error::{invalid_option, passes_through, to_py};
 use crate::inputs::{convert, Given};
-use crate::model::type_name;
+use crate::model::{type_name, PyChain};
 use crate::options::{joint_number, parse_frame_angle, parse_joints, parse_point_frame, parse_side, parse_threads};
-use crate::results::{resolve, table_frame, tabulate};
+use crate::results::{batch_of, resolve, state_array, table_frame, tabulate};
 
 /// The Python arguments of `Chain.induced`, as received.
 pub struct Arguments<'a, 'py> {
@@ -156,6 +156,9 @@ pub fn induced<'py>(py: Python<'py>, chain: &Arc<Chain>, a: &Arguments<'_, 'py>)
 /// theta_ddot_contributions (..., n, S), joint_force_contributions (..., J, S, 2),
 /// constraint_force_contributions (..., K, S, 2): each source's part; they sum over the source
 /// axis to the totals.
+///
+/// `chain` is the chain the batch ran on. A result pickles: its arrays, its chain and its
+/// constraints, rebuilt read-only and equal, its methods working.
 #[pyclass(frozen, module = "jointload._jointload", name = "Induced")]
 pub struct PyInduced {
     /// The outputs, in the order of [`INDUCED`].
@@ -341,6 +344,78 @@ impl PyInduced {
         };
         let chain = &self.chain;
         tabulate(py, component, big_n, || induced::contributions_table(chain, component, &arrays, row, side, angle))
+    }
+
+    /// The chain the batch ran on.
+    #[getter]
+    fn chain(&self) -> PyChain {
+        PyChain { inner: Arc::clone(&self.chain) }
+    }
+
+    /// Pickling: the arrays held and what they were computed with, rebuilt by `_from_state`.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let s = slf.get();
+        let arrays: Vec<Py<PyArrayDyn<f64>>> = s.arrays.iter().map(|a| a.clone_ref(py)).collect();
+        let state = (s.chain(), s.joint_list.clone(), s.constraints.clone_ref(py), s.theta.clone_ref(py), arrays)
+            .into_pyobject(py)?;
+        Ok((slf.get_type().getattr("_from_state")?, state))
+    }
+
+    /// The inverse of `__reduce__`: a result from its chain, the joints of its joint rows, the
+    /// names of the constrained contacts, its copy of theta (..., n) and its arrays in the order
+    /// theta_ddot, joint_force, constraint_force, theta_ddot_contributions,
+    /// joint_force_contributions, constraint_force_contributions. Each array is checked
+    /// against the shape the call would have given it.
+    #[classmethod]
+    fn _from_state(
+        _cls: &Bound<'_, PyType>,
+        chain: PyRef<'_, PyChain>,
+        joints: &Bound<'_, PyAny>,
+        constraints: &Bound<'_, PyAny>,
+        theta: &Bound<'_, PyAny>,
+        arrays: Vec<Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let py = theta.py();
+        let chain = Arc::clone(&chain.inner);
+        let constraint_list = parse_constraints(&chain, Some(constraints))?;
+        induced::check_constraints(&chain, &constraint_list).map_err(to_py)?;
+        let joint_list = parse_joints(&chain, Some(joints), true)?.ok_or_else(internal_error)?;
+        let theta_shape = match theta.cast::<numpy::PyUntypedArray>() {
+            Ok(a) => a.shape().to_vec(),
+            Err(_) => Vec::new(),
+        };
+        let batch = batch_of(&theta_shape, chain.n_links(), "theta")?;
+        let theta = state_array(theta, "theta", &theta_shape)?;
+        if arrays.len() != INDUCED.len() {
+            return Err(invalid_option(
+                "arrays",
+                &format!("the {} arrays of an induced analysis", INDUCED.len()),
+                format!("{} arrays", arrays.len()),
+            ));
+        }
+        let dims = induced::dims(&chain, joint_list.len(), &constraint_list);
+        let arrays = INDUCED
+            .iter()
+            .zip(&arrays)
+            .map(|(o, a)| state_array(a, o.name(), &o.shape(&batch, &dims)))
+            .collect::<PyResult<Vec<_>>>()?;
+        let sources = induced::sources(&chain, &constraint_list);
+        let labels = induced::source_labels(&chain, &constraint_list);
+        let names = chain.contact_names();
+        let constraint_names: Vec<&str> = constraint_list.iter().map(|&c| names[c]).collect();
+        Ok(PyInduced {
+            arrays,
+            sources: PyTuple::new(py, &labels)?.unbind(),
+            joints: PyTuple::new(py, &joint_list)?.unbind(),
+            constraints: PyTuple::new(py, &constraint_names)?.unbind(),
+            source_list: sources,
+            joint_list,
+            batch,
+            theta,
+            chain,
+            dims,
+        })
     }
 
     fn __repr__(&self, py: Python<'_>) -> String {

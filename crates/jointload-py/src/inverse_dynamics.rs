@@ -31,16 +31,16 @@ use numpy::prelude::*;
 use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyReadwriteArrayDyn};
 use pyo3::exceptions::{PyAttributeError, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyString, PyTuple};
+use pyo3::types::{PyDict, PyString, PyTuple, PyType};
 
 use crate::arrays::{freeze, internal_error, span, to_array, usable, view, writeable, zeros, Raw};
 use crate::error::{invalid_option, shape, to_py, InputError};
 use crate::inputs::{convert, Given};
-use crate::model::type_name;
+use crate::model::{type_name, PyChain};
 use crate::options::{
     joint_number, parse_formulation, parse_frame_angle, parse_joints, parse_point_frame, parse_side, parse_threads,
 };
-use crate::results::{resolve, table_frame, tabulate};
+use crate::results::{resolve, state_array, table_frame, tabulate};
 
 /// The names of the inverse-dynamics outputs, from the core's registry.
 pub fn output_names() -> Vec<&'static str> {
@@ -389,6 +389,9 @@ pub fn inverse_dynamics<'py>(
 /// joint_force_contributions (..., J, S, 2) (world frame, as joint_force) and
 /// muscle_torque_contributions (..., J, M). They sum over the last source axis to the totals.
 /// Without contributions=True these, `sources` and `joints` are None.
+///
+/// `chain` is the chain the batch ran on. A result pickles (to a file, to and from dask
+/// workers): its arrays and its chain, rebuilt read-only and equal, its methods working.
 #[pyclass(frozen, module = "jointload._jointload", name = "InverseDynamics")]
 pub struct PyInverseDynamics {
     /// The outputs held, indexed by the registry's [`Output`]: the totals asked for and, with
@@ -677,6 +680,98 @@ impl PyInverseDynamics {
         names.extend(INVERSE_DYNAMICS.iter().chain(&CONTRIBUTIONS).map(|o| o.name().to_owned()));
         names.sort();
         Ok(names)
+    }
+
+    /// The chain the batch ran on.
+    #[getter]
+    fn chain(&self) -> PyChain {
+        PyChain { inner: Arc::clone(&self.chain) }
+    }
+
+    /// Pickling: the arrays held and what they were computed with, rebuilt by `_from_state`.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let s = slf.get();
+        let arrays = PyDict::new(py);
+        for o in INVERSE_DYNAMICS.iter().chain(&CONTRIBUTIONS) {
+            if let Some(a) = s.get(*o) {
+                arrays.set_item(o.name(), a.clone_ref(py))?;
+            }
+        }
+        let joints = s.rows.as_ref().map(|(js, _)| js.clone());
+        let theta = s.theta.as_ref().map(|t| t.clone_ref(py));
+        let state = (s.chain(), s.formulation(), s.batch.clone(), joints, theta, arrays).into_pyobject(py)?;
+        Ok((slf.get_type().getattr("_from_state")?, state))
+    }
+
+    /// The inverse of `__reduce__`: a result from its chain, formulation, batch shape, the
+    /// joints of its contribution rows (None without contributions), its copy of theta (None
+    /// when it keeps none) and its arrays by output name. Each array is checked against the
+    /// shape the call would have given it.
+    #[classmethod]
+    fn _from_state(
+        _cls: &Bound<'_, PyType>,
+        chain: PyRef<'_, PyChain>,
+        formulation: &str,
+        batch: Vec<usize>,
+        joints: Option<&Bound<'_, PyAny>>,
+        theta: Option<&Bound<'_, PyAny>>,
+        arrays: &Bound<'_, PyDict>,
+    ) -> PyResult<Self> {
+        let py = arrays.py();
+        let chain = Arc::clone(&chain.inner);
+        let formulation = parse_formulation(formulation)?;
+        let joints = match joints.filter(|j| !j.is_none()) {
+            Some(j) => parse_joints(&chain, Some(j), true)?,
+            None => None,
+        };
+        let dims = match &joints {
+            Some(js) => jointload::contributions::dims(&chain, js.len()),
+            None => Dims::of(&chain),
+        };
+        let mut held: [Option<Py<PyArrayDyn<f64>>>; COUNT] = Default::default();
+        for (key, value) in arrays.iter() {
+            let name = key.cast::<PyString>().map_err(|_| {
+                PyTypeError::new_err(format!("arrays: expected output names (str) as keys, found {}", type_name(&key)))
+            })?;
+            let name = name.to_cow()?;
+            let output = Output::from_name(&name)
+                .filter(|o| INVERSE_DYNAMICS.contains(o) || (joints.is_some() && CONTRIBUTIONS.contains(o)))
+                .ok_or_else(|| {
+                    invalid_option(
+                        "arrays",
+                        "keys among the outputs of inverse dynamics (the contributions only with joints)",
+                        format!("{name:?}"),
+                    )
+                })?;
+            let argument = format!("arrays[{:?}]", output.name());
+            held[output as usize] = Some(state_array(&value, &argument, &output.shape(&batch, &dims))?);
+        }
+        if joints.is_some() {
+            if let Some(o) = CONTRIBUTIONS.iter().find(|o| held[**o as usize].is_none()) {
+                return Err(invalid_option(
+                    "arrays",
+                    "every contribution when joints is given",
+                    format!("no {:?}", o.name()),
+                ));
+            }
+        }
+        let needs_theta = held[Output::JointForce as usize].is_some() || joints.is_some();
+        let theta = match theta.filter(|t| !t.is_none()) {
+            Some(t) => {
+                let shape: Vec<usize> = batch.iter().copied().chain([chain.n_links()]).collect();
+                Some(state_array(t, "theta", &shape)?)
+            }
+            None if needs_theta => {
+                return Err(invalid_option(
+                    "theta",
+                    "the angles of the batch (joint_force and the contributions are resolved in link frames)",
+                    "None",
+                ))
+            }
+            None => None,
+        };
+        PyInverseDynamics::new(py, held, joints, batch, theta, chain, formulation)
     }
 
     fn __repr__(&self) -> String {

@@ -13,12 +13,13 @@ use jointload::{Buffers, Chain, Output};
 use numpy::prelude::*;
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
+use pyo3::types::{PyTuple, PyType};
 
 use crate::arrays::{as_f64_array, freeze, guard, internal_error, slice, zeros, Raw};
-use crate::error::{shape, to_py};
+use crate::error::{invalid_option, shape, to_py};
 use crate::inputs::{convert, Given};
 use crate::options::{parse_joints, parse_point_frame, parse_threads};
+use crate::results::{state_array, state_other};
 
 /// The Python arguments of `Chain.static_optimization`, as received.
 pub struct Arguments<'a, 'py> {
@@ -204,7 +205,7 @@ pub fn static_optimization<'py>(
 /// (inverse dynamics, distal form), N m; objective (...): the cost at the estimate;
 /// iterations (...): solver iterations (int64); status (...): "optimal", "infeasible",
 /// "max_iterations" or "non_finite_input" (jointload.STATUS). A sample that is not "optimal"
-/// has NaN forces, activations, reserves and objective.
+/// has NaN forces, activations, reserves and objective. A result pickles.
 #[pyclass(frozen, module = "jointload._jointload", name = "StaticOptimization")]
 pub struct PyStaticOptimization {
     /// (..., M): the estimated muscle tensions, N.
@@ -240,6 +241,65 @@ impl PyStaticOptimization {
     #[getter]
     fn batch_shape<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         PyTuple::new(py, &self.batch)
+    }
+
+    /// Pickling: the arrays held, rebuilt by `_from_state`.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let s = slf.get();
+        let state = (
+            s.batch.clone(),
+            s.joints.clone_ref(py),
+            s.muscle_forces.clone_ref(py),
+            s.activation.clone_ref(py),
+            s.reserve_torque.clone_ref(py),
+            s.joint_torque.clone_ref(py),
+            s.objective.clone_ref(py),
+            s.iterations.clone_ref(py),
+            s.status.clone_ref(py),
+        )
+            .into_pyobject(py)?;
+        Ok((slf.get_type().getattr("_from_state")?, state))
+    }
+
+    /// The inverse of `__reduce__`: a result from its batch shape, its joints and its arrays
+    /// (muscle_forces and activation (..., M), reserve_torque and joint_torque (..., n),
+    /// objective, iterations (int) and status (str) (...)), checked against one another.
+    #[classmethod]
+    #[allow(clippy::too_many_arguments)] // one per array of the result
+    fn _from_state(
+        _cls: &Bound<'_, PyType>,
+        batch: Vec<usize>,
+        joints: Vec<usize>,
+        muscle_forces: &Bound<'_, PyAny>,
+        activation: &Bound<'_, PyAny>,
+        reserve_torque: &Bound<'_, PyAny>,
+        joint_torque: &Bound<'_, PyAny>,
+        objective: &Bound<'_, PyAny>,
+        iterations: &Bound<'_, PyAny>,
+        status: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let py = status.py();
+        // The muscle and link counts are those of the arrays (the result keeps no chain).
+        let trailing = |a: &Bound<'_, PyAny>| {
+            a.cast::<numpy::PyUntypedArray>().ok().and_then(|a| a.shape().last().copied()).unwrap_or(0)
+        };
+        let with = |k: usize| batch.iter().copied().chain([k]).collect::<Vec<usize>>();
+        let (m, n) = (with(trailing(muscle_forces)), with(trailing(joint_torque)));
+        if joints.iter().any(|&k| k == 0 || k > trailing(joint_torque)) {
+            return Err(invalid_option("joints", "joint numbers among those of joint_torque", format!("{joints:?}")));
+        }
+        Ok(PyStaticOptimization {
+            muscle_forces: state_array(muscle_forces, "muscle_forces", &m)?,
+            activation: state_array(activation, "activation", &m)?,
+            reserve_torque: state_array(reserve_torque, "reserve_torque", &n)?,
+            joint_torque: state_array(joint_torque, "joint_torque", &n)?,
+            objective: state_array(objective, "objective", &batch)?,
+            iterations: state_other(iterations, "iterations", 'i', &batch)?,
+            status: state_other(status, "status", 'U', &batch)?,
+            joints: PyTuple::new(py, &joints)?.unbind(),
+            batch,
+        })
     }
 
     fn __repr__(&self, py: Python<'_>) -> String {

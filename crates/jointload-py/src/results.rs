@@ -1,5 +1,12 @@
-//! What the results of the per-source algorithms (`InverseDynamics`, `Induced`) share: joint
-//! forces resolved in link frames, and the contribution tables' options and wrapping.
+//! What the results share: joint forces resolved in link frames and the contribution tables'
+//! options and wrapping (`InverseDynamics`, `Induced`), and the checks of the arrays a pickled
+//! result is rebuilt from (every result class).
+//!
+//! Pickling: each result's `__reduce__` hands its class's `_from_state` the arrays it holds
+//! and what they were computed with (the chain, which pickles itself, the joints, the batch
+//! shape); `_from_state` checks every array against that (float64 of the shape the result
+//! would have computed; a ShapeError or InputError naming the array otherwise) and makes it
+//! read-only again, so a rebuilt result is as safe to use as the one pickled.
 
 use std::sync::Arc;
 
@@ -10,8 +17,12 @@ use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::arrays::{internal_error, to_array, view};
-use crate::error::{invalid_option, to_py};
+use jointload::error::{fmt_shape, Extent};
+use numpy::prelude::*;
+use numpy::PyUntypedArray;
+
+use crate::arrays::{freeze, internal_error, to_array, usable, view};
+use crate::error::{invalid_option, shape, to_py, InputError};
 use crate::model::type_name;
 use crate::options::{parse_frame_angle, parse_side};
 
@@ -91,4 +102,82 @@ pub(crate) fn tabulate<'py>(
     let values = to_array(py, values, &[n_samples, width])?;
     let tabulate = py.import("jointload._table")?.getattr("tabulate")?;
     tabulate.call1((values, PyTuple::new(py, &columns)?))
+}
+
+/// One float64 array of a pickled result's state, checked to have `expected` shape and made
+/// read-only (the array unpickling made, not a copy). `argument` names it in errors.
+pub(crate) fn state_array(obj: &Bound<'_, PyAny>, argument: &str, expected: &[usize]) -> PyResult<Py<PyArrayDyn<f64>>> {
+    let array = obj.cast::<PyArrayDyn<f64>>().map_err(|_| {
+        InputError::new_err(format!(
+            "{argument}: expected a numpy.ndarray of dtype float64, found {}",
+            describe_array(obj)
+        ))
+    })?;
+    if !usable(array) {
+        return Err(InputError::new_err(format!(
+            "{argument}: expected a C-contiguous, aligned array, found one that is not"
+        )));
+    }
+    if array.shape() != expected {
+        return Err(shape(
+            argument,
+            Extent::Shape(expected.to_vec()),
+            Extent::Shape(array.shape().to_vec()),
+            "the shape the pickled result was computed with",
+        ));
+    }
+    Ok(freeze(array.clone()))
+}
+
+/// An array of another dtype (the integer iterations, the status names) of a pickled result's
+/// state: a numpy array of dtype kind `kind` ("i" integers, "U" strings) and shape `expected`,
+/// made read-only.
+pub(crate) fn state_other(
+    obj: &Bound<'_, PyAny>,
+    argument: &str,
+    kind: char,
+    expected: &[usize],
+) -> PyResult<Py<PyAny>> {
+    let found_kind = obj.cast::<PyUntypedArray>().ok().map(|a| a.dtype().kind() as char);
+    if found_kind != Some(kind) {
+        let wanted = if kind == 'U' { "strings (dtype kind 'U')" } else { "integers (dtype kind 'i')" };
+        return Err(InputError::new_err(format!(
+            "{argument}: expected a numpy.ndarray of {wanted}, found {}",
+            describe_array(obj)
+        )));
+    }
+    let array = obj.cast::<PyUntypedArray>()?;
+    if array.shape() != expected {
+        return Err(shape(
+            argument,
+            Extent::Shape(expected.to_vec()),
+            Extent::Shape(array.shape().to_vec()),
+            "the shape the pickled result was computed with",
+        ));
+    }
+    obj.getattr("flags")?.setattr("writeable", false)?;
+    Ok(obj.clone().unbind())
+}
+
+/// What an object of a pickled state is, for error messages: its type, and its dtype when it
+/// is an array.
+fn describe_array(obj: &Bound<'_, PyAny>) -> String {
+    match obj.cast::<PyUntypedArray>() {
+        Ok(a) => format!("an array of dtype {} and shape {}", a.dtype(), fmt_shape(a.shape())),
+        Err(_) => type_name(obj),
+    }
+}
+
+/// A batch shape of a pickled state: theta's leading shape `shape[..-1]` with the last axis of
+/// size `n` (the chain's link count), or a ShapeError naming `argument`.
+pub(crate) fn batch_of(shape_found: &[usize], n: usize, argument: &str) -> PyResult<Vec<usize>> {
+    match shape_found.split_last() {
+        Some((&last, batch)) if last == n => Ok(batch.to_vec()),
+        _ => Err(shape(
+            argument,
+            Extent::Trailing(vec![n]),
+            Extent::Shape(shape_found.to_vec()),
+            "the batch shape, then one value per link",
+        )),
+    }
 }
