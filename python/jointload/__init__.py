@@ -56,7 +56,14 @@ joint reaction forces from them.
 
 ``outputs=("joint_torque", "joint_force")`` computes only those outputs (faster for large
 batches); the others are None.
+
+Labelled arrays and dask: ``jointload.xarray`` runs the same methods over ``xarray.DataArray``
+inputs with named dimensions, dask-backed ones chunk by chunk (the ``xarray`` and ``dask``
+extras; imported on first use of ``jl.xarray``, never by ``import jointload``). Chains and
+results pickle, so they travel to and from dask workers.
 """
+
+from typing import TYPE_CHECKING, Any
 
 from jointload._jointload import (
     CONTRIBUTION_OUTPUTS,
@@ -84,6 +91,19 @@ from jointload.plot import plot_contributions
 from jointload import anthropometry  # noqa: E402  (it builds Links: after the core types)
 from jointload import io, kinematics, models, signal  # noqa: E402
 from jointload.analysis import Analysis, analyze  # noqa: E402
+
+if TYPE_CHECKING:
+    from jointload import xarray
+
+
+def __getattr__(name: str) -> Any:
+    # `jointload.xarray` needs xarray, an optional dependency: it is imported on first use
+    # (an ImportError naming the extra to install when xarray is missing).
+    if name == "xarray":
+        import importlib
+
+        return importlib.import_module("jointload.xarray")
+    raise AttributeError(f"module 'jointload' has no attribute {name!r}")
 
 __all__ = [
     "Analysis",
