@@ -481,9 +481,11 @@ def induced(
     (..., link), ``joint_force`` (..., joint, xy), ``constraint_force`` (..., constraint, xy) and
     their per-source parts ``theta_ddot_contributions`` (..., link, source),
     ``joint_force_contributions`` (..., joint, source, xy), ``constraint_force_contributions``
-    (..., constraint, source, xy). The ``joint`` dimension holds the joints of ``joints=`` (all
-    by default; coordinate: their names), ``constraint`` the constrained contacts' names and
-    ``source`` the induced analysis' source labels. ``link_frame=`` adds
+    (..., constraint, source, xy). The ``joint`` dimension holds every joint (the default
+    ``joints=``); when ``joints=`` selects some (or another order) it is ``selected_joint``
+    (coordinate: their names), as in :func:`inverse_dynamics`. ``constraint`` holds the
+    constrained contacts' names and ``source`` the induced analysis' source labels.
+    ``link_frame=`` adds
     ``joint_force_in_link_frame`` (..., joint, component) and
     ``joint_force_contributions_in_link_frame`` (..., joint, source, component), as the
     methods of ``Induced`` (``frame_angle``: None, a scalar or one angle per joint of
@@ -511,28 +513,29 @@ def induced(
         threads=_threads(threads, arrays),
     )
     probe = chain.induced(**_empty(chain, arrays), **options)  # type: ignore[arg-type]
+    jdim, jnames = _joint_dim(chain, probe.joints)
     out = [
         _Output("theta_ddot", ("link",), "theta_ddot"),
-        _Output("joint_force", ("joint", "xy"), "induced_joint_force"),
+        _Output("joint_force", (jdim, "xy"), "induced_joint_force"),
         _Output("constraint_force", ("constraint", "xy"), "constraint_force"),
         _Output("theta_ddot_contributions", ("link", "source"), "theta_ddot_contributions"),
-        _Output("joint_force_contributions", ("joint", "source", "xy"), "joint_force_contributions"),
+        _Output("joint_force_contributions", (jdim, "source", "xy"), "joint_force_contributions"),
         _Output("constraint_force_contributions", ("constraint", "source", "xy"), "constraint_force_contributions"),
     ]
     if link_frame is not None:
         call = {"on": link_frame, "frame_angle": frame_angle}
-        out.append(_Output("joint_force_in_link_frame", ("joint", "component"), "induced_joint_force", call))
+        out.append(_Output("joint_force_in_link_frame", (jdim, "component"), "induced_joint_force", call))
         out.append(
             _Output(
                 "joint_force_contributions_in_link_frame",
-                ("joint", "source", "component"),
+                (jdim, "source", "component"),
                 "joint_force_contributions",
                 call,
             )
         )
     coords = {
         "link": chain.link_names,
-        "joint": [chain.joint_names[k - 1] for k in probe.joints],
+        jdim: jnames,
         "constraint": probe.constraints,
         "source": probe.sources,
         "xy": ("x", "y"),
