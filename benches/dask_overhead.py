@@ -51,14 +51,9 @@ def chain3() -> jl.Chain:
     )
 
 
-def best(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        gc.collect()
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
+def take(block: np.ndarray, k: int) -> np.ndarray:
+    """Input k of a generated chunk (samples, 3 inputs, 3 links), C-ordered."""
+    return np.ascontiguousarray(block[:, k, :])
 
 
 def cpu_name() -> str:
@@ -77,27 +72,19 @@ def main() -> None:
     parser.add_argument("--samples", type=int, default=10**7)
     parser.add_argument("--chunk", type=int, default=10**6)
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--no-gather", action="store_true", help="skip timing the gather of the outputs")
     args = parser.parse_args()
     n_samples, chain = args.samples, chain3()
     print(f"machine: {cpu_name()}, {os.cpu_count()} logical CPUs; jointload {jl.__version__}")
     print(f"N = {n_samples:,} samples, n = 3 links, outputs={OUTPUTS}, chunks of {args.chunk:,}")
 
-    # In-process: one call on numpy arrays.
+    # In-process inputs (one call on numpy arrays) and the cluster's (generated there) live side
+    # by side, so that the rounds of every path interleave: the machine's slow drifts (other
+    # processes) hit each path alike. Best of --repeat rounds.
     rng = np.random.default_rng(0)
     theta, theta_dot, theta_ddot = (rng.uniform(-3.0, 3.0, (n_samples, 3)) for _ in range(3))
 
-    def in_process(threads: int | None) -> None:
-        res = chain.inverse_dynamics(theta, theta_dot, theta_ddot, outputs=OUTPUTS, threads=threads)
-        del res
-
-    t_all = best(lambda: in_process(None), args.repeat)
-    t_one = best(lambda: in_process(1), args.repeat)
-    del theta, theta_dot, theta_ddot
-    gc.collect()
-
-    # The dask path.
     import dask.array as da
     import xarray as xr
     from distributed import Client, LocalCluster, futures_of, wait
@@ -105,13 +92,20 @@ def main() -> None:
     with LocalCluster(
         n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR
     ) as cluster, Client(cluster) as client:
+        # One generating task per chunk makes that chunk's three inputs, so that they live on the
+        # worker that will use them (as when a worker loads its trials from a file): the
+        # inverse-dynamics tasks then read local data only.
         gen = da.random.default_rng(0)
-        lazy = [
-            xr.DataArray(gen.uniform(-3.0, 3.0, size=(n_samples, 3), chunks=(args.chunk, 3)), dims=("time", "link"))
-            for _ in range(3)
-        ]
-        lazy = [client.persist(a) for a in lazy]
-        wait([f for a in lazy for f in futures_of(a)])
+        stacked = gen.uniform(-3.0, 3.0, size=(n_samples, 3, 3), chunks=(args.chunk, 3, 3))
+        raw = [stacked.map_blocks(take, k, drop_axis=1, dtype=np.float64) for k in range(3)]
+        raw = list(client.persist(raw))
+        wait([f for a in raw for f in futures_of(a)])
+        del stacked
+        lazy = [xr.DataArray(a, dims=("time", "link")) for a in raw]
+
+        def in_process(threads: int | None) -> None:
+            res = chain.inverse_dynamics(theta, theta_dot, theta_ddot, outputs=OUTPUTS, threads=threads)
+            del res
 
         def on_cluster() -> None:
             ds = jl.xarray.inverse_dynamics(chain, *lazy, outputs=OUTPUTS)
@@ -119,7 +113,28 @@ def main() -> None:
             wait(futures_of(held))
             del held
 
-        t_dask = best(on_cluster, args.repeat)
+        def plain_dask() -> None:
+            # The same per-chunk calls as a bare dask.array.map_blocks, without xarray (keeping
+            # joint_torque only: one output array per chunk).
+            held = client.persist(da.map_blocks(torques, *raw, chain=chain, dtype=np.float64))
+            wait(futures_of(held))
+            del held
+
+        paths = {
+            "all": lambda: in_process(None),
+            "one": lambda: in_process(1),
+            "dask": on_cluster,
+            "plain": plain_dask,
+        }
+        times: dict[str, list[float]] = {k: [] for k in paths}
+        for _ in range(args.repeat):
+            for name, fn in paths.items():
+                gc.collect()
+                time.sleep(1.0)  # the cluster frees the previous round's outputs
+                start = time.perf_counter()
+                fn()
+                times[name].append(time.perf_counter() - start)
+        t = {k: min(v) for k, v in times.items()}
         ds = jl.xarray.inverse_dynamics(chain, *lazy, outputs=OUTPUTS)
         threads = ds.attrs["threads"]
         t_gather = None
@@ -131,21 +146,28 @@ def main() -> None:
             t_gather = time.perf_counter() - start
             del held
 
-    rate = lambda t: n_samples / t / 1e6  # noqa: E731
+    def row(label: str, seconds: float) -> str:
+        return f"| {label} | {seconds:.3f} | {n_samples / seconds / 1e6:.1f} | {seconds / n_samples * 1e9:.1f} |"
+
     print()
+    print(f"best of {args.repeat} interleaved rounds")
     print("| path | s | M samples/s | ns per sample |")
     print("|---|---:|---:|---:|")
-    print(f"| in-process, one call, all cores | {t_all:.3f} | {rate(t_all):.1f} | {t_all / n_samples * 1e9:.1f} |")
-    print(f"| in-process, one call, 1 thread | {t_one:.3f} | {rate(t_one):.1f} | {t_one / n_samples * 1e9:.1f} |")
-    print(
-        f"| dask, {args.workers} worker processes x 1 thread, {threads} jointload thread(s) per chunk "
-        f"| {t_dask:.3f} | {rate(t_dask):.1f} | {t_dask / n_samples * 1e9:.1f} |"
-    )
+    print(row("in-process, one call, all cores", t["all"]))
+    print(row("in-process, one call, 1 thread", t["one"]))
+    workers = f"{args.workers} worker processes x 1 thread"
+    print(row(f"jl.xarray on dask, {workers}, {threads} jointload thread(s) per chunk", t["dask"]))
+    print(row(f"bare dask.array.map_blocks of the same calls, {workers}", t["plain"]))
     if t_gather is not None:
         print(f"| (gathering both outputs into this process, after) | {t_gather:.3f} | | |")
     print()
-    print(f"overhead of the dask path over one in-process call on all cores: {t_dask / t_all - 1:+.1%} (target <= +20 %)")
-    print(f"dask path against one in-process thread: {t_one / t_dask:.2f}x faster")
+    print(f"overhead of the dask path over one in-process call on all cores: {t['dask'] / t['all'] - 1:+.1%} (target <= +20 %)")
+    print(f"overhead of the dask path over one in-process call on one thread: {t['dask'] / t['one'] - 1:+.1%}")
+    print(f"jl.xarray over bare map_blocks: {t['dask'] / t['plain'] - 1:+.1%}")
+
+
+def torques(theta: np.ndarray, theta_dot: np.ndarray, theta_ddot: np.ndarray, chain: jl.Chain) -> np.ndarray:
+    return chain.inverse_dynamics(theta, theta_dot, theta_ddot, outputs=OUTPUTS, threads=1).joint_torque
 
 
 if __name__ == "__main__":

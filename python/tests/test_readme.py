@@ -15,9 +15,9 @@ BLOCKS = [b for b in re.findall(r"```python\n(.*?)```", README.read_text(encodin
 
 def test_the_readme_has_its_runnable_examples() -> None:
     # The quick start, the mass matrix, moment arms and forward dynamics example, the subject
-    # models, the segment tables, motion files and filters, analyze, the induced analysis, and
-    # static optimisation.
-    assert len(BLOCKS) == 8
+    # models, the segment tables, motion files and filters, analyze, the induced analysis,
+    # static optimisation, and labelled arrays with dask.
+    assert len(BLOCKS) == 9
 
 
 @pytest.mark.parametrize("block", BLOCKS, ids=[f"block{i}" for i in range(len(BLOCKS))])
