@@ -39,7 +39,7 @@ per-sample dimensions are ``joint`` (coordinate ``chain.joint_names``), ``link``
 (``chain.link_names``), ``muscle``, ``contact``, ``xy`` (``"x"``, ``"y"``), ``source`` (the source
 labels, ``"gravity:thigh"``, ``"muscle:soleus"``, …), ``constraint`` (the constrained contacts)
 and ``component`` (``"compression"``, ``"shear"``). Each variable's ``attrs`` hold its
-``units`` (SI) and a ``description``; the Dataset's ``attrs`` hold the chain as JSON
+``units`` (SI, written the CF / UDUNITS way: ``"N m"``, ``"rad s-2"``) and a ``description``; the Dataset's ``attrs`` hold the chain as JSON
 (``Chain.from_json(ds.attrs["chain"])`` rebuilds it) and the options used.
 
 Dask: an input backed by a dask array is computed chunk by chunk, lazily, wherever dask runs
@@ -104,6 +104,10 @@ INPUT_DIMS: dict[str, tuple[str, ...]] = {
 
 # Dimension names jointload gives per-sample axes: none may be a batch dimension.
 PER_SAMPLE_DIMS = ("link", "joint", "selected_joint", "muscle", "contact", "xy", "source", "constraint", "component")
+
+# The registry's units as CF / UDUNITS strings (what netCDF tools, cf-xarray and pint-xarray
+# read), as in `Analysis.to_xarray`.
+CF_UNITS = {"N·m": "N m", "N": "N", "m": "m", "m/s²": "m s-2", "rad/s²": "rad s-2", "kg·m²": "kg m2", "1": "1"}
 
 # The two components of a joint force resolved in a link frame.
 COMPONENTS = ("compression", "shear")
@@ -281,7 +285,7 @@ def _apply(
         _, unit, doc = OUTPUT_SPECS[o.spec]
         var_attrs = {"description": doc}
         if ds[o.name].dtype.kind == "f":
-            var_attrs = {"units": unit, **var_attrs}
+            var_attrs = {"units": CF_UNITS.get(unit, unit), **var_attrs}
         if o.call is not None:
             var_attrs["description"] = f"{doc} Resolved as (compression, shear) on the {o.call['on']} link of each joint."
         ds[o.name].attrs.update(var_attrs)
@@ -436,7 +440,7 @@ def forward_dynamics(
     threads: Threads = "auto",
 ) -> xr.Dataset:
     """:meth:`jointload.Chain.forward_dynamics` over labelled arrays: a Dataset with
-    ``theta_ddot`` (..., link), rad/s². ``joint_torque`` has the ``joint`` dimension."""
+    ``theta_ddot`` (..., link), rad s-2. ``joint_torque`` has the ``joint`` dimension."""
     chain = _check_chain(chain)
     theta, given = _gather(
         theta,

@@ -36,6 +36,20 @@ DIMS = {
     "base_acceleration": ("xy",),
 }
 BATCH = ("trial", "time")
+# Units as CF / UDUNITS strings, spelled out here.
+UNITS = {
+    "joint_torque": "N m",
+    "joint_force": "N",
+    "spanning_muscle_force": "N",
+    "intersegmental_force": "N",
+    "muscle_torque": "N m",
+    "residual_torque": "N m",
+    "force_residual": "N",
+    "com_acceleration": "m s-2",
+    "joint_torque_contributions": "N m",
+    "joint_force_contributions": "N",
+    "muscle_torque_contributions": "N m",
+}
 
 
 def leg() -> jl.Chain:
@@ -117,7 +131,7 @@ def test_inverse_dynamics_equals_the_numpy_api_to_the_bit_with_named_dims() -> N
     for name in jl.OUTPUTS + jl.CONTRIBUTION_OUTPUTS:
         assert same(ds[name].values, getattr(res, name)), name
         assert ds[name].dims == BATCH + jl.OUTPUT_SPECS[name][0], name
-        assert ds[name].attrs["units"] == jl.OUTPUT_SPECS[name][1]
+        assert ds[name].attrs["units"] == UNITS[name], name
     assert same(ds.joint_force_in_link_frame.values, res.joint_force_in_link_frame(on="proximal", frame_angle=0.2))
     assert same(
         ds.joint_force_contributions_in_link_frame.values,
@@ -210,7 +224,7 @@ def test_forward_dynamics_induced_static_optimization_and_moment_arms_equal_the_
     fd = jx.forward_dynamics(chain, given["theta"], given["theta_dot"], tau_da, **loads_da)
     ref = chain.forward_dynamics(x["theta"], x["theta_dot"], tau, **loads)
     assert same(fd.theta_ddot.values, ref.theta_ddot) and fd.theta_ddot.dims == BATCH + ("link",)
-    assert fd.theta_ddot.attrs["units"] == "rad/s²"
+    assert fd.theta_ddot.attrs["units"] == "rad s-2"
 
     for k in ("contact_forces", "contact_moments"):  # the constrained contact's load is solved for
         loads.pop(k)
@@ -240,7 +254,8 @@ def test_forward_dynamics_induced_static_optimization_and_moment_arms_equal_the_
 
     arms = jx.moment_arms(chain, given["theta"])
     assert same(arms.moment_arms.values, chain.moment_arms(x["theta"]))
-    assert arms.moment_arms.dims == BATCH + ("joint", "muscle")
+    assert arms.moment_arms.dims == BATCH + ("joint", "muscle") and arms.moment_arms.attrs["units"] == "m"
+    assert so.activation.attrs["units"] == "1" and "units" not in so.status.attrs
 
 
 def test_bad_inputs_are_typed_errors_naming_the_argument() -> None:
