@@ -4,6 +4,8 @@
 use jointload::{Base, Chain, ChainSpec, Contact, Inputs, Link, Muscle, PointFrame};
 use proptest::prelude::*;
 
+pub mod fuzzing;
+
 /// A chain and owned, row-major inputs for `n_samples` samples.
 #[derive(Debug, Clone)]
 pub struct Case {
