@@ -448,7 +448,7 @@ def test_command_line_writes_what_the_api_computes(trial, files, tmp_path):
         (["--kinematics", "{ik}", "--grf", "{grf}", "--plate", "7=ground"], "plates: expected a plate among"),
         (["--kinematics", "{ik}", "--grf", "{grf}"], "plates: expected which of the file's plates"),
         (["--kinematics", "{truncated}"], "expected 7 values, found 3 (a truncated line?)"),
-        (["--kinematics", "{ik}", "--model", "{bad_json}"], "json: expected a chain description"),
+        (["--kinematics", "{ik}", "--model", "{bad_json}"], "json: invalid type: integer `3`, expected a sequence"),
         (["--kinematics", "{ik}", "--plot", "{tmp}/loads.txt"], "--plot: expected a .png, .pdf, .svg path"),
         (["--kinematics", "{ik}", "--plate", "1=ground"], "--plate: expected with --grf"),
         (["--kinematics", "{ik}", "--threads", "0"], "--threads: expected a whole number >= 1, found 0"),

@@ -292,3 +292,94 @@ def test_true_is_not_a_body_or_a_number() -> None:
         jl.Contact("c", True, (0.0, 0.0))
     with pytest.raises(TypeError, match="Link.length: expected a real number, found bool"):
         jl.Link("a", True, 1.0, (0.0, 0.0), 0.1)
+
+
+# --- errors that name their argument ------------------------------------------------------------
+
+def _two() -> jl.Chain:
+    return jl.Chain([jl.Link("a", 1.0, 1.0, (0.5, 0.0), 0.1), jl.Link("b", 1.0, 1.0, (0.5, 0.0), 0.1)])
+
+
+_Z = np.zeros((3, 2))
+UNCLEAR = {
+    "formulation=3": (lambda: _two().inverse_dynamics(_Z, _Z, _Z, formulation=3), TypeError,
+                      "formulation: expected a str, found int"),
+    "contributions=1": (lambda: _two().inverse_dynamics(_Z, _Z, _Z, contributions=1), TypeError,
+                        "contributions: expected True or False, found int"),
+    "Link(1, ...)": (lambda: jl.Link(1, 1.0, 1.0, (0.0, 0.0), 0.0), TypeError, "Link.name: expected a str, found int"),
+    "Base mass='x'": (lambda: jl.Base("b", mass="x"), TypeError, "Base.mass: expected a real number, found str"),
+    "lone surrogate": (lambda: jl.Link("\ud800", 1.0, 1.0, (0.0, 0.0), 0.0), jl.ModelError,
+                       "Link.name: expected text (valid Unicode), found a str with an unpaired surrogate"),
+    "to_json(indent=-1)": (lambda: _two().to_json(indent=-1), jl.InputError,
+                           "indent: expected None or a whole number >= 0, found -1"),
+    "3-number com in JSON": (
+        lambda: jl.Chain.from_json('{"links":[{"name":"a","length":1,"mass":1,"com":[0,0,0],"inertia":0}]}'),
+        jl.ModelError, "json: expected a point [x, y] of 2 numbers, found 3 numbers at line 1"),
+    "body -1 in JSON": (
+        lambda: jl.Chain.from_json('{"links":[{"name":"a","length":1,"mass":1,"com":[0,0],"inertia":0}],'
+                                   '"contacts":[{"name":"c","link":-1}]}'),
+        jl.ModelError, "json: expected a body name or a body index >= 0 (0 the base), found -1"),
+    "coordinates=1": (lambda: _two().mass_matrix(_Z, coordinates=1), TypeError, "coordinates: expected a str, found int"),
+    "on=2": (lambda: _two().inverse_dynamics(_Z, _Z, _Z).joint_force_in_link_frame(on=2), TypeError,
+             "on: expected a str, found int"),
+    "component=0": (lambda: _two().inverse_dynamics(_Z, _Z, _Z, contributions=True).contributions_table("b", 0),
+                    TypeError, "component: expected a str, found int"),
+    "exponent='x'": (lambda: _two().static_optimization(_Z, _Z, _Z, exponent="x"), TypeError,
+                     "exponent: expected a real number, found str"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(UNCLEAR))
+def test_errors_name_the_argument_and_what_was_expected(case: str) -> None:
+    call, kind, message = UNCLEAR[case]
+    with pytest.raises(kind) as e:
+        call()
+    assert message in str(e.value)
+
+
+def test_none_means_the_default_for_options() -> None:
+    c = _two()
+    rng = np.random.default_rng(0)
+    th = rng.uniform(-1, 1, (4, 2))
+    ref = c.inverse_dynamics(th, th, th)
+    got = c.inverse_dynamics(th, th, th, formulation=None, contact_point_frame=None, contributions=None)
+    assert got.joint_force.tobytes() == ref.joint_force.tobytes() and got.joint_torque_contributions is None
+
+
+def test_a_long_name_list_is_capped_in_messages() -> None:
+    n = 20_000
+    c = jl.Chain([jl.Link(f"l{i}", 0.1, 1.0, (0.05, 0.0), 0.01) for i in range(n)])
+    z = np.zeros((1, n))
+    with pytest.raises(jl.InputError) as e:
+        c.inverse_dynamics(z, z, z, contributions=True, joints=["zz"])
+    text = str(e.value)
+    assert '"l9", … (20000 in all)' in text and '"l10"' not in text and len(text) < 400
+
+
+def test_an_input_that_another_threads_call_writes_into_is_named() -> None:
+    import threading
+
+    c, n = long_chain()
+    N = 300_000
+    theta = np.random.default_rng(4).uniform(-2, 2, (N, n))
+    z = np.zeros_like(theta)
+    tensions = np.full((N, 60), 10.0)
+    out = np.empty((N, n))
+    worker = threading.Thread(target=lambda: c.inverse_dynamics(theta, z, z, muscle_forces=tensions,
+                                                                 outputs="joint_torque", out={"joint_torque": out},
+                                                                 threads=1))
+    worker.start()
+    seen = []
+    small = np.zeros((1, n))
+    while worker.is_alive():
+        try:
+            # out's rows as the angles of another call, while the first writes them.
+            c.inverse_dynamics(out, z, z, muscle_forces=tensions, outputs="joint_torque", threads=1)
+        except jl.InputError as e:
+            seen.append(str(e))
+            break
+        c.inverse_dynamics(small, small, small)
+    worker.join()
+    if not seen:
+        pytest.skip("the first call ended before the second could start")
+    assert seen[0].startswith("theta: expected an array that no call is writing into"), seen[0]

@@ -100,9 +100,15 @@ pub(crate) fn span(s: &[f64]) -> std::ops::Range<usize> {
     start..start + std::mem::size_of_val(s)
 }
 
-/// Read-only guard of an input, so that its slice can cross `detach`.
-pub(crate) fn guard<'py>(a: &Bound<'py, PyArrayDyn<f64>>) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
-    a.try_readonly().map_err(PyErr::from)
+/// Read-only guard of the input `argument`, so that its slice can cross `detach`. An array
+/// another call is writing into (its `out=`, on another thread) is an InputError naming it.
+pub(crate) fn guard<'py>(a: &Bound<'py, PyArrayDyn<f64>>, argument: &str) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+    a.try_readonly().map_err(|_| {
+        crate::error::InputError::new_err(format!(
+            "{argument}: expected an array that no call is writing into, found one that is another call's out= \
+             array (on another thread) while that call runs"
+        ))
+    })
 }
 
 pub(crate) fn slice<'a>(g: &'a PyReadonlyArrayDyn<'_, f64>) -> PyResult<&'a [f64]> {
@@ -219,7 +225,7 @@ pub(crate) fn view<'py>(
     len: usize,
     name: &str,
 ) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
-    let g = a.bind(py).try_readonly().map_err(PyErr::from)?;
+    let g = guard(a.bind(py), name)?;
     let found = g.len();
     if found != len || g.as_slice().is_err() {
         return Err(shape(name, Extent::AsComputed(len), Extent::Values(found), ""));

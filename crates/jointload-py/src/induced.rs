@@ -22,7 +22,9 @@ use crate::arrays::{freeze, internal_error, to_array, view, zeros, Raw};
 use crate::error::{invalid_option, passes_through, to_py};
 use crate::inputs::{convert, Given};
 use crate::model::{type_name, PyChain};
-use crate::options::{joint_number, parse_frame_angle, parse_joints, parse_point_frame, parse_side, parse_threads};
+use crate::options::{
+    joint_number, parse_frame_angle, parse_joints, parse_point_frame, parse_side, parse_threads, text, text_option,
+};
 use crate::results::{batch_of, resolve, state_array, table_frame, tabulate};
 
 /// The Python arguments of `Chain.induced`, as received.
@@ -286,25 +288,27 @@ impl PyInduced {
     /// The joint forces resolved as (compression, shear) in a link frame: (..., J, 2), rows as
     /// `joints`. on= and frame_angle= as InverseDynamics.joint_force_in_link_frame, with
     /// frame_angle None, a scalar or one angle per joint of `joints` (rad).
-    #[pyo3(signature = (on = "distal", frame_angle = None))]
+    #[pyo3(signature = (on = None, frame_angle = None), text_signature = "($self, on='distal', frame_angle=None)")]
     fn joint_force_in_link_frame<'py>(
         &self,
         py: Python<'py>,
-        on: &str,
+        on: Option<&Bound<'py, PyAny>>,
         frame_angle: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let on = &text_option(on, "on", "distal")?;
         self.in_link_frame(py, Output::InducedJointForce, 1, on, frame_angle)
     }
 
     /// Each source's part of the joint force resolved as (compression, shear) in a link frame:
     /// (..., J, S, 2); the parts sum over the source axis to joint_force_in_link_frame.
-    #[pyo3(signature = (on = "distal", frame_angle = None))]
+    #[pyo3(signature = (on = None, frame_angle = None), text_signature = "($self, on='distal', frame_angle=None)")]
     fn joint_force_contributions_in_link_frame<'py>(
         &self,
         py: Python<'py>,
-        on: &str,
+        on: Option<&Bound<'py, PyAny>>,
         frame_angle: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let on = &text_option(on, "on", "distal")?;
         self.in_link_frame(py, Output::JointForceContributions, self.source_list.len(), on, frame_angle)
     }
 
@@ -321,12 +325,13 @@ impl PyInduced {
         &self,
         py: Python<'py>,
         joint: &Bound<'py, PyAny>,
-        component: &str,
-        on: Option<&str>,
+        component: &Bound<'py, PyAny>,
+        on: Option<&Bound<'py, PyAny>>,
         frame_angle: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let component = Component::parse(component).map_err(to_py)?;
-        let (side, angle) = table_frame(py, component, on, frame_angle)?;
+        let component = Component::parse(&text(component, "component", false)?).map_err(to_py)?;
+        let on = on.filter(|o| !o.is_none()).map(|o| text(o, "on", false)).transpose()?;
+        let (side, angle) = table_frame(py, component, on.as_deref(), frame_angle)?;
         let k = joint_number(&self.chain, joint, "joint")?;
         let row = contribution_row(&self.joint_list, k).map_err(to_py)?;
         let big_n = self.n_samples();

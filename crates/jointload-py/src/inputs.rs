@@ -25,19 +25,32 @@ pub(crate) struct Given<'a, 'py> {
     pub base_acceleration: Option<&'a Bound<'py, PyAny>>,
 }
 
+/// The inputs' names, in the order of [`Given`]'s fields.
+const NAMES: [&str; 9] = [
+    "theta",
+    "theta_dot",
+    "theta_ddot",
+    "joint_torque",
+    "muscle_forces",
+    "contact_forces",
+    "contact_points",
+    "contact_moments",
+    "base_acceleration",
+];
+
 /// The inputs in the order of [`Given`]'s fields: (name, per-sample shape, what that is).
 fn specs(chain: &Chain) -> [(&'static str, Vec<usize>, String); 9] {
     let (n, m, c) = (chain.n_links(), chain.n_muscles(), chain.n_contacts());
     [
-        ("theta", vec![n], format!("{n} links")),
-        ("theta_dot", vec![n], format!("{n} links")),
-        ("theta_ddot", vec![n], format!("{n} links")),
-        ("joint_torque", vec![n], format!("{n} joints")),
-        ("muscle_forces", vec![m], format!("{m} muscles")),
-        ("contact_forces", vec![c, 2], format!("{c} contacts x 2")),
-        ("contact_points", vec![c, 2], format!("{c} contacts x 2")),
-        ("contact_moments", vec![c], format!("{c} contacts")),
-        ("base_acceleration", vec![2], "2 components".to_owned()),
+        (NAMES[0], vec![n], format!("{n} links")),
+        (NAMES[1], vec![n], format!("{n} links")),
+        (NAMES[2], vec![n], format!("{n} links")),
+        (NAMES[3], vec![n], format!("{n} joints")),
+        (NAMES[4], vec![m], format!("{m} muscles")),
+        (NAMES[5], vec![c, 2], format!("{c} contacts x 2")),
+        (NAMES[6], vec![c, 2], format!("{c} contacts x 2")),
+        (NAMES[7], vec![c], format!("{c} contacts")),
+        (NAMES[8], vec![2], "2 components".to_owned()),
     ]
 }
 
@@ -107,8 +120,8 @@ impl<'py> Converted<'py> {
     /// Borrow every array for reading.
     pub fn guards(&self) -> PyResult<Guards<'py>> {
         let mut g: [Option<PyReadonlyArrayDyn<'py, f64>>; 9] = Default::default();
-        for (slot, a) in g.iter_mut().zip(&self.arrays) {
-            *slot = a.as_ref().map(guard).transpose()?;
+        for ((slot, a), name) in g.iter_mut().zip(&self.arrays).zip(NAMES) {
+            *slot = a.as_ref().map(|a| guard(a, name)).transpose()?;
         }
         Ok(Guards(g))
     }

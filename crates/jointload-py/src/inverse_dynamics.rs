@@ -39,6 +39,7 @@ use crate::inputs::{convert, Given};
 use crate::model::{type_name, PyChain};
 use crate::options::{
     joint_number, parse_formulation, parse_frame_angle, parse_joints, parse_point_frame, parse_side, parse_threads,
+    text, text_option,
 };
 use crate::results::{resolve, state_array, table_frame, tabulate};
 
@@ -561,13 +562,14 @@ impl PyInverseDynamics {
     /// None, a scalar (every joint) or n values (one per joint), rad. The resolution is the
     /// core's `jointload::frames::resolve_joint_forces`. Needs joint_force (InputError when
     /// `outputs=` left it out).
-    #[pyo3(signature = (on = "distal", frame_angle = None))]
+    #[pyo3(signature = (on = None, frame_angle = None), text_signature = "($self, on='distal', frame_angle=None)")]
     fn joint_force_in_link_frame<'py>(
         &self,
         py: Python<'py>,
-        on: &str,
+        on: Option<&Bound<'py, PyAny>>,
         frame_angle: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let on = &text_option(on, "on", "distal")?;
         let side = parse_side(on)?;
         let n = self.n_links;
         let angles = parse_frame_angle(py, frame_angle, n, "one angle per joint")?;
@@ -587,13 +589,14 @@ impl PyInverseDynamics {
     /// axis to joint_force_in_link_frame at the same joints. frame_angle: None, a scalar (every
     /// joint) or one angle per contribution row (J values, in the order of `joints`), rad.
     /// Needs contributions=True.
-    #[pyo3(signature = (on = "distal", frame_angle = None))]
+    #[pyo3(signature = (on = None, frame_angle = None), text_signature = "($self, on='distal', frame_angle=None)")]
     fn joint_force_contributions_in_link_frame<'py>(
         &self,
         py: Python<'py>,
-        on: &str,
+        on: Option<&Bound<'py, PyAny>>,
         frame_angle: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let on = &text_option(on, "on", "distal")?;
         let side = parse_side(on)?;
         let (joints, ns) = self.rows("joint_force_contributions_in_link_frame")?;
         let angles = parse_frame_angle(py, frame_angle, joints.len(), "one angle per joint of `joints`")?;
@@ -622,12 +625,13 @@ impl PyInverseDynamics {
         &self,
         py: Python<'py>,
         joint: &Bound<'py, PyAny>,
-        component: &str,
-        on: Option<&str>,
+        component: &Bound<'py, PyAny>,
+        on: Option<&Bound<'py, PyAny>>,
         frame_angle: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let component = Component::parse(component).map_err(to_py)?;
-        let (side, angle) = table_frame(py, component, on, frame_angle)?;
+        let component = Component::parse(&text(component, "component", false)?).map_err(to_py)?;
+        let on = on.filter(|o| !o.is_none()).map(|o| text(o, "on", false)).transpose()?;
+        let (side, angle) = table_frame(py, component, on.as_deref(), frame_angle)?;
         let (joints, _) = self.rows("contributions_table")?;
         let k = joint_number(&self.chain, joint, "joint")?;
         let row = contribution_row(joints, k).map_err(to_py)?;

@@ -14,6 +14,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple, PyType};
 
 use crate::error::{invalid_option, or_replace, passes_through, to_py, InputError, ModelError};
+use crate::options::{flag, number_option, text, text_option};
 
 /// A point `(x, y)`: any iterable of exactly two real numbers.
 fn extract_point(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<[f64; 2]> {
@@ -47,7 +48,7 @@ fn extract_point(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<[f64; 2]> {
     }
 }
 
-fn extract_number(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<f64> {
+pub(crate) fn extract_number(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult<f64> {
     if obj.is_instance_of::<pyo3::types::PyBool>() {
         return Err(PyTypeError::new_err(format!("{argument}: expected a real number, found bool")));
     }
@@ -184,15 +185,16 @@ impl PyLink {
     #[new]
     #[pyo3(signature = (name, length, mass, com, inertia, joint = None))]
     fn new(
-        name: String,
+        name: &Bound<'_, PyAny>,
         length: &Bound<'_, PyAny>,
         mass: &Bound<'_, PyAny>,
         com: &Bound<'_, PyAny>,
         inertia: &Bound<'_, PyAny>,
-        joint: Option<String>,
+        joint: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let joint = joint.filter(|j| !j.is_none()).map(|j| text(j, "Link.joint", true)).transpose()?;
         Ok(PyLink {
-            name,
+            name: text(name, "Link.name", true)?,
             length: extract_number(length, "Link.length")?,
             mass: extract_number(mass, "Link.mass")?,
             com: extract_point(com, "Link.com")?,
@@ -267,8 +269,10 @@ pub struct PyBase {
 #[pymethods]
 impl PyBase {
     #[new]
-    #[pyo3(signature = (name, mass = 0.0, com = None), text_signature = "(name, mass=0.0, com=(0.0, 0.0))")]
-    fn new(name: String, mass: f64, com: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    #[pyo3(signature = (name, mass = None, com = None), text_signature = "(name, mass=0.0, com=(0.0, 0.0))")]
+    fn new(name: &Bound<'_, PyAny>, mass: Option<&Bound<'_, PyAny>>, com: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let name = text(name, "Base.name", true)?;
+        let mass = number_option(mass, "Base.mass", 0.0)?;
         let com = match com {
             Some(c) => extract_point(c, "Base.com")?,
             None => [0.0, 0.0],
@@ -330,11 +334,12 @@ impl PyMuscle {
     #[new]
     #[pyo3(signature = (name, origin, insertion, max_force = None))]
     fn new(
-        name: String,
+        name: &Bound<'_, PyAny>,
         origin: &Bound<'_, PyAny>,
         insertion: &Bound<'_, PyAny>,
         max_force: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let name = text(name, "Muscle.name", true)?;
         let max_force = match max_force.filter(|f| !f.is_none()) {
             None => None,
             Some(f) => {
@@ -441,7 +446,8 @@ pub struct PyContact {
 impl PyContact {
     #[new]
     #[pyo3(signature = (name, link, point = None), text_signature = "(name, link, point=(0.0, 0.0))")]
-    fn new(name: String, link: &Bound<'_, PyAny>, point: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    fn new(name: &Bound<'_, PyAny>, link: &Bound<'_, PyAny>, point: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let name = text(name, "Contact.name", true)?;
         let point = match point {
             Some(p) => extract_point(p, "Contact.point")?,
             None => [0.0, 0.0],
@@ -719,7 +725,10 @@ impl PyChain {
     /// position in `muscles`.
     fn spanned_joints<'py>(&self, py: Python<'py>, muscle: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
         let m = self.inner.n_muscles();
-        let expected = format!("a muscle name in {:?} or an index in 0..{m}", self.inner.muscle_names());
+        let expected = format!(
+            "a muscle name in {} or an index in 0..{m}",
+            jointload::model::name_list(&self.inner.muscle_names())
+        );
         let index = if let Ok(s) = muscle.cast::<PyString>() {
             let s = s.to_cow()?;
             let s: &str = &s;
@@ -737,7 +746,25 @@ impl PyChain {
 
     /// The chain as JSON (its description, as written by users). indent=None gives one line.
     #[pyo3(signature = (indent = None))]
-    fn to_json(&self, indent: Option<usize>) -> PyResult<String> {
+    fn to_json(&self, indent: Option<&Bound<'_, PyAny>>) -> PyResult<String> {
+        let indent = match indent.filter(|i| !i.is_none()) {
+            None => None,
+            Some(i) if i.is_instance_of::<pyo3::types::PyBool>() => {
+                return Err(PyTypeError::new_err("indent: expected None or a whole number >= 0, found bool"))
+            }
+            Some(i) => match i.extract::<i64>() {
+                Ok(k) if k >= 0 => Some(k as usize),
+                Ok(k) => return Err(invalid_option("indent", "None or a whole number >= 0", k)),
+                Err(e) => {
+                    return Err(or_replace(e, || {
+                        PyTypeError::new_err(format!(
+                            "indent: expected None or a whole number >= 0, found {}",
+                            type_name(i)
+                        ))
+                    }))
+                }
+            },
+        };
         let bytes = match indent {
             None => serde_json::to_vec(&*self.inner),
             Some(k) => {
@@ -755,8 +782,11 @@ impl PyChain {
     /// A chain from the JSON of `to_json()`; validated like the constructor (ModelError).
     #[classmethod]
     fn from_json(_cls: &Bound<'_, PyType>, s: &str) -> PyResult<Self> {
-        let spec: ChainSpec = serde_json::from_str(s)
-            .map_err(|e| ModelError::new_err(format!("json: expected a chain description, {e}")))?;
+        let spec: ChainSpec = serde_json::from_str(s).map_err(|e| match e.classify() {
+            // Valid JSON that is not a model: serde's message says what was expected and found.
+            serde_json::error::Category::Data => ModelError::new_err(format!("json: {e}")),
+            _ => ModelError::new_err(format!("json: expected a chain description, {e}")),
+        })?;
         Ok(PyChain { inner: Arc::new(Chain::new(spec).map_err(to_py)?) })
     }
 
@@ -870,11 +900,16 @@ impl PyChain {
     /// Raises ShapeError for a wrong shape, InputError for a negative tension, coincident
     /// muscle attachments in a sample or a bad option (formulation, contact_point_frame,
     /// joints, outputs, out, threads).
-    #[pyo3(signature = (
-        theta, theta_dot, theta_ddot, *, muscle_forces = None, contact_forces = None, contact_points = None,
-        contact_point_frame = "link", contact_moments = None, base_acceleration = None, formulation = "distal",
-        contributions = false, joints = None, outputs = None, out = None, threads = None
-    ))]
+    #[pyo3(
+        signature = (
+            theta, theta_dot, theta_ddot, *, muscle_forces = None, contact_forces = None, contact_points = None,
+            contact_point_frame = None, contact_moments = None, base_acceleration = None, formulation = None,
+            contributions = None, joints = None, outputs = None, out = None, threads = None
+        ),
+        text_signature = "($self, theta, theta_dot, theta_ddot, *, muscle_forces=None, contact_forces=None, \
+            contact_points=None, contact_point_frame='link', contact_moments=None, base_acceleration=None, \
+            formulation='distal', contributions=False, joints=None, outputs=None, out=None, threads=None)"
+    )]
     #[allow(clippy::too_many_arguments)] // The keyword arguments of inverse dynamics, one Rust argument each.
     fn inverse_dynamics<'py>(
         &self,
@@ -885,16 +920,19 @@ impl PyChain {
         muscle_forces: Option<&Bound<'py, PyAny>>,
         contact_forces: Option<&Bound<'py, PyAny>>,
         contact_points: Option<&Bound<'py, PyAny>>,
-        contact_point_frame: &str,
+        contact_point_frame: Option<&Bound<'py, PyAny>>,
         contact_moments: Option<&Bound<'py, PyAny>>,
         base_acceleration: Option<&Bound<'py, PyAny>>,
-        formulation: &str,
-        contributions: bool,
+        formulation: Option<&Bound<'py, PyAny>>,
+        contributions: Option<&Bound<'py, PyAny>>,
         joints: Option<&Bound<'py, PyAny>>,
         outputs: Option<&Bound<'py, PyAny>>,
         out: Option<&Bound<'py, PyAny>>,
         threads: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<crate::inverse_dynamics::PyInverseDynamics> {
+        let contact_point_frame = &text_option(contact_point_frame, "contact_point_frame", "link")?;
+        let formulation = &text_option(formulation, "formulation", "distal")?;
+        let contributions = flag(contributions, "contributions", false)?;
         let args = crate::inverse_dynamics::Arguments {
             theta,
             theta_dot,
@@ -930,15 +968,19 @@ impl PyChain {
     /// 0, centre of mass on the joint and nothing distal, or length 0 with links beyond):
     /// its mass matrix is singular in every posture. A sample with a NaN or infinite angle
     /// is NaN. threads as in inverse_dynamics.
-    #[pyo3(signature = (theta, coordinates = "absolute", *, threads = None))]
+    #[pyo3(
+        signature = (theta, coordinates = None, *, threads = None),
+        text_signature = "($self, theta, coordinates='absolute', *, threads=None)"
+    )]
     fn mass_matrix<'py>(
         &self,
         py: Python<'py>,
         theta: &Bound<'py, PyAny>,
-        coordinates: &str,
+        coordinates: Option<&Bound<'py, PyAny>>,
         threads: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Py<numpy::PyArrayDyn<f64>>> {
-        crate::dynamics::mass_matrix(py, &self.inner, theta, coordinates, threads)
+        let coordinates = text_option(coordinates, "coordinates", "absolute")?;
+        crate::dynamics::mass_matrix(py, &self.inner, theta, &coordinates, threads)
     }
 
     /// The moment arms of every muscle about every joint: (..., n, M), in m.
@@ -979,11 +1021,16 @@ impl PyChain {
     /// Raises ModelError for a chain whose mass matrix is singular (see mass_matrix), or for
     /// the first sample in a posture where it is; ShapeError and InputError as
     /// inverse_dynamics. A sample with a NaN or infinite input is NaN.
-    #[pyo3(signature = (
-        theta, theta_dot, joint_torque = None, *, muscle_forces = None, contact_forces = None,
-        contact_points = None, contact_point_frame = "link", contact_moments = None, base_acceleration = None,
-        threads = None
-    ))]
+    #[pyo3(
+        signature = (
+            theta, theta_dot, joint_torque = None, *, muscle_forces = None, contact_forces = None,
+            contact_points = None, contact_point_frame = None, contact_moments = None, base_acceleration = None,
+            threads = None
+        ),
+        text_signature = "($self, theta, theta_dot, joint_torque=None, *, muscle_forces=None, contact_forces=None, \
+            contact_points=None, contact_point_frame='link', contact_moments=None, base_acceleration=None, \
+            threads=None)"
+    )]
     #[allow(clippy::too_many_arguments)] // The keyword arguments of forward dynamics, one Rust argument each.
     fn forward_dynamics<'py>(
         &self,
@@ -994,11 +1041,12 @@ impl PyChain {
         muscle_forces: Option<&Bound<'py, PyAny>>,
         contact_forces: Option<&Bound<'py, PyAny>>,
         contact_points: Option<&Bound<'py, PyAny>>,
-        contact_point_frame: &str,
+        contact_point_frame: Option<&Bound<'py, PyAny>>,
         contact_moments: Option<&Bound<'py, PyAny>>,
         base_acceleration: Option<&Bound<'py, PyAny>>,
         threads: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<crate::dynamics::PyForwardDynamics> {
+        let contact_point_frame = &text_option(contact_point_frame, "contact_point_frame", "link")?;
         let args = crate::dynamics::Arguments {
             theta,
             theta_dot,
@@ -1045,11 +1093,16 @@ impl PyChain {
     /// j-th constrained body from the base proximal to link 2j, or a sample whose posture
     /// aligns the joints and a point); InputError for an unknown contact name. A sample with a
     /// NaN or infinite input is NaN.
-    #[pyo3(signature = (
-        theta, theta_dot, joint_torque = None, *, muscle_forces = None, contact_forces = None,
-        contact_points = None, contact_point_frame = "link", contact_moments = None, base_acceleration = None,
-        constraints = None, joints = None, threads = None
-    ))]
+    #[pyo3(
+        signature = (
+            theta, theta_dot, joint_torque = None, *, muscle_forces = None, contact_forces = None,
+            contact_points = None, contact_point_frame = None, contact_moments = None, base_acceleration = None,
+            constraints = None, joints = None, threads = None
+        ),
+        text_signature = "($self, theta, theta_dot, joint_torque=None, *, muscle_forces=None, contact_forces=None, \
+            contact_points=None, contact_point_frame='link', contact_moments=None, base_acceleration=None, \
+            constraints=None, joints=None, threads=None)"
+    )]
     #[allow(clippy::too_many_arguments)] // The keyword arguments of the analysis, one Rust argument each.
     fn induced<'py>(
         &self,
@@ -1060,13 +1113,14 @@ impl PyChain {
         muscle_forces: Option<&Bound<'py, PyAny>>,
         contact_forces: Option<&Bound<'py, PyAny>>,
         contact_points: Option<&Bound<'py, PyAny>>,
-        contact_point_frame: &str,
+        contact_point_frame: Option<&Bound<'py, PyAny>>,
         contact_moments: Option<&Bound<'py, PyAny>>,
         base_acceleration: Option<&Bound<'py, PyAny>>,
         constraints: Option<&Bound<'py, PyAny>>,
         joints: Option<&Bound<'py, PyAny>>,
         threads: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<crate::induced::PyInduced> {
+        let contact_point_frame = &text_option(contact_point_frame, "contact_point_frame", "link")?;
         let args = crate::induced::Arguments {
             theta,
             theta_dot,
@@ -1107,11 +1161,16 @@ impl PyChain {
     /// converge is "max_iterations"; both have NaN forces, and the batch goes on. Raises
     /// ModelError when a chosen joint is spanned by no muscle and there are no reserves.
     /// Joint loads from the estimates: inverse_dynamics(..., muscle_forces=so.muscle_forces).
-    #[pyo3(signature = (
-        theta, theta_dot, theta_ddot, *, contact_forces = None, contact_points = None,
-        contact_point_frame = "link", contact_moments = None, base_acceleration = None, max_forces = None,
-        exponent = 2.0, weights = None, reserves = None, moment_arms = None, joints = None, threads = None
-    ))]
+    #[pyo3(
+        signature = (
+            theta, theta_dot, theta_ddot, *, contact_forces = None, contact_points = None,
+            contact_point_frame = None, contact_moments = None, base_acceleration = None, max_forces = None,
+            exponent = None, weights = None, reserves = None, moment_arms = None, joints = None, threads = None
+        ),
+        text_signature = "($self, theta, theta_dot, theta_ddot, *, contact_forces=None, contact_points=None, \
+            contact_point_frame='link', contact_moments=None, base_acceleration=None, max_forces=None, \
+            exponent=2.0, weights=None, reserves=None, moment_arms=None, joints=None, threads=None)"
+    )]
     #[allow(clippy::too_many_arguments)] // The keyword arguments of the analysis, one Rust argument each.
     fn static_optimization<'py>(
         &self,
@@ -1121,17 +1180,19 @@ impl PyChain {
         theta_ddot: &Bound<'py, PyAny>,
         contact_forces: Option<&Bound<'py, PyAny>>,
         contact_points: Option<&Bound<'py, PyAny>>,
-        contact_point_frame: &str,
+        contact_point_frame: Option<&Bound<'py, PyAny>>,
         contact_moments: Option<&Bound<'py, PyAny>>,
         base_acceleration: Option<&Bound<'py, PyAny>>,
         max_forces: Option<&Bound<'py, PyAny>>,
-        exponent: f64,
+        exponent: Option<&Bound<'py, PyAny>>,
         weights: Option<&Bound<'py, PyAny>>,
         reserves: Option<&Bound<'py, PyAny>>,
         moment_arms: Option<&Bound<'py, PyAny>>,
         joints: Option<&Bound<'py, PyAny>>,
         threads: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<crate::optimisation::PyStaticOptimization> {
+        let contact_point_frame = &text_option(contact_point_frame, "contact_point_frame", "link")?;
+        let exponent = number_option(exponent, "exponent", 2.0)?;
         let args = crate::optimisation::Arguments {
             theta,
             theta_dot,

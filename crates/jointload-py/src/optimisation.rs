@@ -106,7 +106,7 @@ pub fn static_optimization<'py>(
     let reserves: Option<Vec<f64>> = match &reserves {
         None => None,
         Some(r) => {
-            let g = guard(r)?;
+            let g = guard(r, "reserves")?;
             let v = slice(&g)?;
             match r.shape() {
                 [] => Some(vec![v[0]; n]),
@@ -136,9 +136,9 @@ pub fn static_optimization<'py>(
     }
     let guards = converted.guards()?;
     let inputs = guards.inputs(frame)?;
-    let max_guard = max_forces.as_ref().map(guard).transpose()?;
-    let weight_guard = weights.as_ref().map(guard).transpose()?;
-    let arm_guard = arms.as_ref().map(guard).transpose()?;
+    let max_guard = max_forces.as_ref().map(|a| guard(a, "max_forces")).transpose()?;
+    let weight_guard = weights.as_ref().map(|a| guard(a, "weights")).transpose()?;
+    let arm_guard = arms.as_ref().map(|a| guard(a, "moment_arms")).transpose()?;
     let max_slice = max_guard.as_ref().map(slice).transpose()?;
     let settings = Settings {
         exponent: a.exponent,

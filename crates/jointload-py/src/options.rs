@@ -100,6 +100,51 @@ pub(crate) fn parse_joints(
     Ok(Some(out))
 }
 
+/// A str argument, else a TypeError naming it. A str that is not valid Unicode (an unpaired
+/// surrogate) is a ModelError for a model's names (`model`), else an InputError.
+pub(crate) fn text(obj: &Bound<'_, PyAny>, argument: &str, model: bool) -> PyResult<String> {
+    let Ok(s) = obj.cast::<PyString>() else {
+        return Err(PyTypeError::new_err(format!("{argument}: expected a str, found {}", type_name(obj))));
+    };
+    s.to_cow().map(|c| c.into_owned()).map_err(|e| {
+        or_replace(e, || {
+            let message = format!("{argument}: expected text (valid Unicode), found a str with an unpaired surrogate");
+            if model {
+                crate::error::ModelError::new_err(message)
+            } else {
+                crate::error::InputError::new_err(message)
+            }
+        })
+    })
+}
+
+/// A str option: absent or None gives `default`.
+pub(crate) fn text_option(obj: Option<&Bound<'_, PyAny>>, argument: &str, default: &str) -> PyResult<String> {
+    match obj.filter(|o| !o.is_none()) {
+        None => Ok(default.to_owned()),
+        Some(o) => text(o, argument, false),
+    }
+}
+
+/// A bool option: absent or None gives `default`; only True and False are booleans.
+pub(crate) fn flag(obj: Option<&Bound<'_, PyAny>>, argument: &str, default: bool) -> PyResult<bool> {
+    match obj.filter(|o| !o.is_none()) {
+        None => Ok(default),
+        Some(o) => match o.cast::<pyo3::types::PyBool>() {
+            Ok(b) => Ok(b.is_true()),
+            Err(_) => Err(PyTypeError::new_err(format!("{argument}: expected True or False, found {}", type_name(o)))),
+        },
+    }
+}
+
+/// A real-number option: absent or None gives `default`; a bool is not a number.
+pub(crate) fn number_option(obj: Option<&Bound<'_, PyAny>>, argument: &str, default: f64) -> PyResult<f64> {
+    match obj.filter(|o| !o.is_none()) {
+        None => Ok(default),
+        Some(o) => crate::model::extract_number(o, argument),
+    }
+}
+
 /// `on=`: the body the joint force is resolved on.
 pub(crate) fn parse_side(on: &str) -> PyResult<Side> {
     match on {
@@ -118,7 +163,7 @@ pub(crate) fn parse_frame_angle(
 ) -> PyResult<Option<Vec<f64>>> {
     let Some(f) = frame_angle.filter(|f| !f.is_none()) else { return Ok(None) };
     let arr = as_f64_array(py, f, "frame_angle")?;
-    let g = guard(&arr)?;
+    let g = guard(&arr, "frame_angle")?;
     let values = slice(&g)?;
     match arr.shape() {
         [] => Ok(Some(vec![values[0]; nj])),

@@ -32,8 +32,18 @@ pub fn polar(r: f64, angle: f64) -> [f64; 2] {
     [r * angle.cos(), r * angle.sin()]
 }
 
+/// Names as a message lists them: all of them up to 12, else the first 10 and how many there
+/// are (a chain of 100,000 links does not make a megabyte-long message).
+pub fn name_list(names: &[&str]) -> String {
+    if names.len() <= 12 {
+        return format!("{names:?}");
+    }
+    let head: Vec<String> = names[..10].iter().map(|n| format!("{n:?}")).collect();
+    format!("[{}, … ({} in all)]", head.join(", "), names.len())
+}
+
 /// A reference to a body: by name, or by index (0 is the base, `1..=n` the links).
-#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize)]
 #[serde(untagged)]
 pub enum BodyRef {
     /// Body index: 0 is the base, `i` is link `i`.
@@ -68,6 +78,7 @@ pub struct Link {
     /// `m_i`, kg (> 0).
     pub mass: f64,
     /// Centre of mass `C_i` in the link frame, m: `J_i C_i = com[0] û_i + com[1] ŵ_i`.
+    #[serde(deserialize_with = "point")]
     pub com: [f64; 2],
     /// `I_Ci`, moment of inertia about the centre of mass, kg·m² (≥ 0).
     pub inertia: f64,
@@ -99,7 +110,7 @@ pub struct Base {
     pub mass: f64,
     /// Centre of mass in the world frame, m. The base does not rotate, so its centre of mass
     /// enters no output; it is kept so that a model file describes the body completely.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "point")]
     pub com: [f64; 2],
 }
 
@@ -122,6 +133,7 @@ pub struct Attachment {
     /// The body.
     pub link: BodyRef,
     /// The point, in the body's frame (world frame for the base), m.
+    #[serde(deserialize_with = "point")]
     pub point: [f64; 2],
 }
 
@@ -169,7 +181,7 @@ pub struct Contact {
     /// The body it acts on (0 or the base's name for the base).
     pub link: BodyRef,
     /// Default application point in the body's frame (world frame for the base), m.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "point")]
     pub point: [f64; 2],
 }
 
@@ -177,6 +189,58 @@ impl Contact {
     /// A contact from its body and default application point.
     pub fn new(name: impl Into<String>, link: impl Into<BodyRef>, point: [f64; 2]) -> Self {
         Contact { name: name.into(), link: link.into(), point }
+    }
+}
+
+/// A point `[x, y]` in a model file, or a message saying what was found instead.
+fn point<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<[f64; 2], D::Error> {
+    struct Point;
+    impl<'de> serde::de::Visitor<'de> for Point {
+        type Value = [f64; 2];
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a point [x, y] of 2 numbers")
+        }
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> std::result::Result<[f64; 2], A::Error> {
+            let mut values = Vec::with_capacity(2);
+            while let Some(v) = seq.next_element::<f64>()? {
+                values.push(v);
+            }
+            match values[..] {
+                [x, y] => Ok([x, y]),
+                _ => Err(serde::de::Error::custom(format!(
+                    "expected a point [x, y] of 2 numbers, found {} numbers",
+                    values.len()
+                ))),
+            }
+        }
+    }
+    d.deserialize_seq(Point)
+}
+
+struct BodyVisitor;
+
+impl serde::de::Visitor<'_> for BodyVisitor {
+    type Value = BodyRef;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a body name (a string) or a body index (a whole number >= 0, 0 the base)")
+    }
+    fn visit_u64<E: serde::de::Error>(self, v: u64) -> std::result::Result<BodyRef, E> {
+        usize::try_from(v).map(BodyRef::Index).map_err(|_| E::custom(format!("body index {v} is too large")))
+    }
+    fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<BodyRef, E> {
+        match u64::try_from(v) {
+            Ok(u) => self.visit_u64(u),
+            Err(_) => Err(E::custom(format!("expected a body name or a body index >= 0 (0 the base), found {v}"))),
+        }
+    }
+    fn visit_str<E: serde::de::Error>(self, v: &str) -> std::result::Result<BodyRef, E> {
+        Ok(BodyRef::Name(v.to_owned()))
+    }
+}
+
+impl<'de> Deserialize<'de> for BodyRef {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        d.deserialize_any(BodyVisitor)
     }
 }
 
@@ -199,7 +263,7 @@ pub struct ChainSpec {
     #[serde(default)]
     pub contacts: Vec<Contact>,
     /// World-frame gravity, m/s².
-    #[serde(default = "default_gravity")]
+    #[serde(default = "default_gravity", deserialize_with = "point")]
     pub gravity: [f64; 2],
     /// Free-form labels the algorithms ignore, kept with the model (a preset records which
     /// one it is and the subject it was built for, so that a saved model still knows which
@@ -595,13 +659,17 @@ impl Chain {
             argument: argument.to_owned(),
             expected: if self.spec.links.iter().any(|l| l.joint.is_some()) {
                 format!(
-                    "a joint number in 1..={}, a joint name in {:?} or a link name in {:?} (link k: joint k)",
+                    "a joint number in 1..={}, a joint name in {} or a link name in {} (link k: joint k)",
                     self.n,
-                    self.joint_names(),
-                    self.link_names()
+                    name_list(&self.joint_names()),
+                    name_list(&self.link_names())
                 )
             } else {
-                format!("a joint number in 1..={} or a link name in {:?} (link k: joint k)", self.n, self.link_names())
+                format!(
+                    "a joint number in 1..={} or a link name in {} (link k: joint k)",
+                    self.n,
+                    name_list(&self.link_names())
+                )
             },
             found,
         }
