@@ -88,6 +88,33 @@ from jointload._jointload import (
     polar,
 )
 from jointload.plot import plot_contributions
+
+
+def _document_outputs() -> None:
+    """InverseDynamics computes its outputs' arrays on first use; give each output a property
+    with its meaning, shape and unit, so that help() and editors show them."""
+    def output(name: str) -> property:
+        dims, unit, doc = OUTPUT_SPECS[name]
+        shape = "(..., " + ", ".join(dims) + ")"
+        text = f"{shape}, {unit}: {doc} None when not computed (see outputs= and contributions=)."
+        return property(lambda self: InverseDynamics._output(self, name), doc=text)
+
+    for name in OUTPUTS + CONTRIBUTION_OUTPUTS:
+        setattr(InverseDynamics, name, output(name))
+
+
+def _no_ordering() -> None:
+    """The model classes compare for equality only; drop the order comparisons the native
+    equality slot brings along (they could only raise TypeError), so that help() does not list
+    them. Ordering still raises TypeError, as for any unordered type."""
+    for cls in (Chain, Link, Base, Muscle, Contact):
+        for name in ("__lt__", "__le__", "__gt__", "__ge__"):
+            if name in vars(cls):
+                delattr(cls, name)
+
+
+_document_outputs()
+_no_ordering()
 from jointload import anthropometry  # noqa: E402  (it builds Links: after the core types)
 from jointload import io, kinematics, models, signal  # noqa: E402
 from jointload.analysis import Analysis, analyze  # noqa: E402

@@ -264,22 +264,35 @@ class Chain:
 
 @final
 class InverseDynamics:
-    # The outputs are served by name from the core's output registry (`__getattr__`); the
-    # test suite checks that this list and `OUTPUTS` name the same outputs. Each is None when
-    # `outputs=` left it out, and the caller's own array when given in `out=`. They are typed
-    # as arrays, as every call without `outputs=` returns them all.
-    joint_torque: _Array
-    joint_force: _Array
-    spanning_muscle_force: _Array
-    intersegmental_force: _Array
-    muscle_torque: _Array
-    residual_torque: _Array
-    force_residual: _Array
-    com_acceleration: _Array
+    # The outputs are read-only properties (jointload's __init__ documents each from the output
+    # registry; `_output` serves them); the test suite checks that this list and `OUTPUTS` name
+    # the same outputs. Each is None when `outputs=` left it out, and the caller's own array
+    # when given in `out=`. They are typed as arrays, as every call without `outputs=` returns
+    # them all.
+    @property
+    def joint_torque(self) -> _Array: ...
+    @property
+    def joint_force(self) -> _Array: ...
+    @property
+    def spanning_muscle_force(self) -> _Array: ...
+    @property
+    def intersegmental_force(self) -> _Array: ...
+    @property
+    def muscle_torque(self) -> _Array: ...
+    @property
+    def residual_torque(self) -> _Array: ...
+    @property
+    def force_residual(self) -> _Array: ...
+    @property
+    def com_acceleration(self) -> _Array: ...
     # None unless computed with contributions=True.
-    joint_torque_contributions: _Array | None
-    joint_force_contributions: _Array | None
-    muscle_torque_contributions: _Array | None
+    @property
+    def joint_torque_contributions(self) -> _Array | None: ...
+    @property
+    def joint_force_contributions(self) -> _Array | None: ...
+    @property
+    def muscle_torque_contributions(self) -> _Array | None: ...
+    def _output(self, name: str) -> _Array | None: ...
     @property
     def sources(self) -> tuple[str, ...] | None: ...
     @property

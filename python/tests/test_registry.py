@@ -17,15 +17,36 @@ from _chains import build, random_samples, random_spec
 STUB = pathlib.Path(jl.__file__).with_name("_jointload.pyi")
 
 
-def stub_attributes(cls: str) -> set[str]:
+def stub_properties(cls: str) -> set[str]:
     tree = ast.parse(STUB.read_text(encoding="utf-8"))
     (node,) = [n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == cls]
-    return {n.target.id for n in node.body if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)}
+    return {
+        n.name
+        for n in node.body
+        if isinstance(n, ast.FunctionDef) and any(isinstance(d, ast.Name) and d.id == "property" for d in n.decorator_list)
+    }
 
 
 def test_the_stub_declares_exactly_the_registry_outputs_of_a_result() -> None:
-    assert stub_attributes("InverseDynamics") == set(jl.OUTPUTS) | set(jl.CONTRIBUTION_OUTPUTS)
-    assert set(jl.OUTPUTS) | set(jl.CONTRIBUTION_OUTPUTS) <= set(jl.OUTPUT_SPECS)
+    outputs = set(jl.OUTPUTS) | set(jl.CONTRIBUTION_OUTPUTS)
+    assert stub_properties("InverseDynamics") & set(jl.OUTPUT_SPECS) == outputs
+    assert outputs <= set(jl.OUTPUT_SPECS)
+
+
+def test_help_documents_each_output_with_its_shape_and_unit() -> None:
+    import pydoc
+
+    text = pydoc.render_doc(jl.InverseDynamics)
+    for name in jl.OUTPUTS + jl.CONTRIBUTION_OUTPUTS:
+        dims, unit, meaning = jl.OUTPUT_SPECS[name]
+        doc = getattr(jl.InverseDynamics, name).__doc__
+        assert doc.startswith("(..., " + ", ".join(dims) + "), " + unit + ": " + meaning), name
+        assert name in text and meaning[:40] in text
+    # Equality only: no order comparisons to list (they could only raise).
+    for cls in (jl.Chain, jl.Link, jl.Base, jl.Muscle, jl.Contact):
+        assert "__lt__" not in pydoc.render_doc(cls) and "__eq__" in vars(cls)
+    with pytest.raises(TypeError):
+        jl.Base("a") < jl.Base("b")  # noqa: B015
 
 
 def test_every_registry_output_has_its_documented_shape() -> None:

@@ -668,6 +668,12 @@ impl PyInverseDynamics {
         PyTuple::new(py, self.chain.joint_names())
     }
 
+    /// An output by its name in `jointload.OUTPUTS` or the contributions' names: the array,
+    /// or None when the call did not compute it (what the documented properties return).
+    fn _output<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Option<Py<PyArrayDyn<f64>>>> {
+        self.__getattr__(py, name)
+    }
+
     /// The outputs, by their names in `jointload.OUTPUTS` and the contributions' names: the
     /// array, or None when the call did not compute it.
     fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Option<Py<PyArrayDyn<f64>>>> {
@@ -683,6 +689,7 @@ impl PyInverseDynamics {
         let mut names: Vec<String> = slf.get_type().dir()?.iter().map(|n| n.to_string()).collect();
         names.extend(INVERSE_DYNAMICS.iter().chain(&CONTRIBUTIONS).map(|o| o.name().to_owned()));
         names.sort();
+        names.dedup();
         Ok(names)
     }
 
