@@ -323,11 +323,30 @@ def _require(name: str, value: Any) -> None:
         raise TypeError(f"{name}: expected an xarray.DataArray (required), found None")
 
 
+def _inputs(chain: Chain, theta: Any, given: dict[str, Any], required: Sequence[str] = ()) -> dict[str, xr.DataArray]:
+    """The labelled inputs of a call: `theta` and those of `given` that are not None (with a
+    Dataset as `theta`, its variables fill in those not given explicitly), `required` ones
+    present, each checked and named."""
+    theta, given = _gather(theta, given)
+    for name in required:
+        _require(name, given[name])
+    return _prepare(chain, {"theta": theta, **given})
+
+
 def _joint_dim(chain: Chain, joints: Sequence[int]) -> tuple[str, list[str]]:
     """The dimension of a selection of joints and its coordinate: ``joint`` when it is every
     joint in order (it is then the dimension of the totals too), else ``selected_joint``."""
     names = [chain.joint_names[k - 1] for k in joints]
     return ("joint" if list(joints) == list(range(1, chain.n_links + 1)) else "selected_joint"), names
+
+
+def _contributions_in_link_frame(jdim: str, call: Mapping[str, Any]) -> _Output:
+    """The per-source joint forces as (compression, shear) on a link, one row per joint of the
+    selection `jdim` (``joint`` or ``selected_joint``); `call` holds the method's `on` and
+    `frame_angle`."""
+    return _Output(
+        "joint_force_contributions_in_link_frame", (jdim, "source", "component"), "joint_force_contributions", call
+    )
 
 
 def _rows_angle(frame_angle: Any, joints: Sequence[int], n: int) -> Any:
@@ -374,7 +393,8 @@ def inverse_dynamics(
     (``frame_angle``: None, a scalar or one angle per joint, rad).
     """
     chain = _check_chain(chain)
-    theta, given = _gather(
+    arrays = _inputs(
+        chain,
         theta,
         dict(
             theta_dot=theta_dot,
@@ -385,10 +405,8 @@ def inverse_dynamics(
             contact_moments=contact_moments,
             base_acceleration=base_acceleration,
         ),
+        required=("theta_dot", "theta_ddot"),
     )
-    _require("theta_dot", given["theta_dot"])
-    _require("theta_ddot", given["theta_ddot"])
-    arrays = _prepare(chain, {"theta": theta, **given})
     frame_angle = _constant(chain, "frame_angle", frame_angle, ("joint",))
     options = dict(
         contact_point_frame=contact_point_frame,
@@ -413,14 +431,7 @@ def inverse_dynamics(
             out.append(_Output(name, (jdim,) + OUTPUT_SPECS[name][0][1:], name))
         if link_frame is not None:
             call = {"on": link_frame, "frame_angle": _rows_angle(frame_angle, probe.joints, chain.n_links)}
-            out.append(
-                _Output(
-                    "joint_force_contributions_in_link_frame",
-                    (jdim, "source", "component"),
-                    "joint_force_contributions",
-                    call,
-                )
-            )
+            out.append(_contributions_in_link_frame(jdim, call))
     attrs = {"formulation": probe.formulation, "contact_point_frame": contact_point_frame}
     return _apply(chain, "inverse_dynamics", arrays, options, out, probe, coords, attrs)
 
@@ -442,7 +453,8 @@ def forward_dynamics(
     """:meth:`jointload.Chain.forward_dynamics` over labelled arrays: a Dataset with
     ``theta_ddot`` (..., link), rad s-2. ``joint_torque`` has the ``joint`` dimension."""
     chain = _check_chain(chain)
-    theta, given = _gather(
+    arrays = _inputs(
+        chain,
         theta,
         dict(
             theta_dot=theta_dot,
@@ -453,9 +465,8 @@ def forward_dynamics(
             contact_moments=contact_moments,
             base_acceleration=base_acceleration,
         ),
+        required=("theta_dot",),
     )
-    _require("theta_dot", given["theta_dot"])
-    arrays = _prepare(chain, {"theta": theta, **given})
     options = dict(contact_point_frame=contact_point_frame, threads=_threads(threads, arrays))
     probe = chain.forward_dynamics(**_empty(chain, arrays), **options)  # type: ignore[arg-type]
     out = [_Output("theta_ddot", ("link",), "theta_ddot")]
@@ -495,7 +506,8 @@ def induced(
     methods of ``Induced`` (``frame_angle``: None, a scalar or one angle per joint of
     ``joints``, rad)."""
     chain = _check_chain(chain)
-    theta, given = _gather(
+    arrays = _inputs(
+        chain,
         theta,
         dict(
             theta_dot=theta_dot,
@@ -506,9 +518,8 @@ def induced(
             contact_moments=contact_moments,
             base_acceleration=base_acceleration,
         ),
+        required=("theta_dot",),
     )
-    _require("theta_dot", given["theta_dot"])
-    arrays = _prepare(chain, {"theta": theta, **given})
     frame_angle = _constant(chain, "frame_angle", frame_angle, ("joint",))
     options = dict(
         contact_point_frame=contact_point_frame,
@@ -529,14 +540,7 @@ def induced(
     if link_frame is not None:
         call = {"on": link_frame, "frame_angle": frame_angle}
         out.append(_Output("joint_force_in_link_frame", (jdim, "component"), "induced_joint_force", call))
-        out.append(
-            _Output(
-                "joint_force_contributions_in_link_frame",
-                (jdim, "source", "component"),
-                "joint_force_contributions",
-                call,
-            )
-        )
+        out.append(_contributions_in_link_frame(jdim, call))
     coords = {
         "link": chain.link_names,
         jdim: jnames,
@@ -582,7 +586,8 @@ def static_optimization(
     ``iterations`` may differ at the chunks' first samples).
     """
     chain = _check_chain(chain)
-    theta, given = _gather(
+    arrays = _inputs(
+        chain,
         theta,
         dict(
             theta_dot=theta_dot,
@@ -593,13 +598,12 @@ def static_optimization(
             base_acceleration=base_acceleration,
             moment_arms=moment_arms,
         ),
+        required=("theta_dot", "theta_ddot"),
     )
-    _require("theta_dot", given["theta_dot"])
-    _require("theta_ddot", given["theta_ddot"])
     if isinstance(max_forces, xr.DataArray) and set(max_forces.dims) != {"muscle"}:
-        given["max_forces"] = max_forces
+        # With batch dimensions: an input like the others (not taken from a Dataset's variables).
+        arrays.update(_prepare(chain, {"max_forces": max_forces}))
         max_forces = None
-    arrays = _prepare(chain, {"theta": theta, **given})
     options = dict(
         contact_point_frame=contact_point_frame,
         exponent=exponent,
@@ -633,8 +637,7 @@ def moment_arms(chain: Chain, theta: xr.DataArray | xr.Dataset, *, threads: Thre
     """:meth:`jointload.Chain.moment_arms` over labelled arrays: a Dataset with
     ``moment_arms`` (..., joint, muscle), m (exactly 0 where a muscle does not span a joint)."""
     chain = _check_chain(chain)
-    theta, _ = _gather(theta, {})
-    arrays = _prepare(chain, {"theta": theta})
+    arrays = _inputs(chain, theta, {})
     options = dict(threads=_threads(threads, arrays))
     probe = chain.moment_arms(**_empty(chain, arrays), **options)  # type: ignore[arg-type]
     out = [_Output("moment_arms", ("joint", "muscle"), "moment_arms")]

@@ -138,3 +138,41 @@ def random_samples(rng: np.random.Generator, spec: Spec, n_samples: int) -> Samp
         contact_moments=rng.uniform(-15.0, 15.0, (n_samples, c)),
         base_acceleration=rng.uniform(-6.0, 6.0, (n_samples, 2)),
     )
+
+
+def named_leg() -> jl.Chain:
+    """A three-link leg whose joints (hip, knee, ankle) are named apart from its links, so that a
+    label taken from the wrong list shows, with a maximum force per muscle and three contacts."""
+    return jl.Chain(
+        links=[
+            jl.Link("thigh", length=0.451, mass=6.85, com=(0.195, 0.0), inertia=0.145, joint="hip"),
+            jl.Link("shank", length=0.406, mass=2.86, com=(0.176, 0.01), inertia=0.043, joint="knee"),
+            jl.Link("foot", length=0.162, mass=1.00, com=(0.05, 0.02), inertia=0.020, joint="ankle"),
+        ],
+        base=jl.Base("pelvis", mass=10.0, com=(0.0, 0.1)),
+        muscles=[
+            jl.Muscle("rectus_femoris", ("pelvis", (0.03, 0.05)), ("shank", (0.06, 0.03)), max_force=1200.0),
+            jl.Muscle("gastrocnemius", (1, (0.40, -0.03)), (3, (-0.05, 0.0)), max_force=1500.0),
+            jl.Muscle("soleus", ("shank", (0.1, -0.02)), ("foot", (-0.04, 0.01)), max_force=3000.0),
+        ],
+        contacts=[
+            jl.Contact("ground", link="foot", point=(0.1, 0.0)),
+            jl.Contact("seat", link=0),
+            jl.Contact("brace", link="shank", point=(0.2, 0.03)),
+        ],
+    )
+
+
+def leg_inputs(rng: np.random.Generator, batch: tuple[int, ...]) -> dict[str, np.ndarray]:
+    """Every per-sample input of a three-link, three-muscle, three-contact chain (`named_leg`, or
+    any chain of those sizes), of batch shape `batch`; contact points in either frame."""
+    return dict(
+        theta=rng.uniform(-3, 3, batch + (3,)),
+        theta_dot=rng.uniform(-5, 5, batch + (3,)),
+        theta_ddot=rng.uniform(-20, 20, batch + (3,)),
+        muscle_forces=rng.uniform(0, 500, batch + (3,)),
+        contact_forces=rng.uniform(-300, 300, batch + (3, 2)),
+        contact_points=rng.uniform(-0.2, 0.4, batch + (3, 2)),
+        contact_moments=rng.uniform(-5, 5, batch + (3,)),
+        base_acceleration=rng.uniform(-3, 3, batch + (2,)),
+    )

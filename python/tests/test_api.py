@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import jointload as jl
-from _chains import OUTPUTS, build, random_samples, random_spec
+from _chains import OUTPUTS, build, leg_inputs, random_samples, random_spec
 
 
 def leg() -> jl.Chain:
@@ -42,19 +42,6 @@ def leg() -> jl.Chain:
             jl.Contact("brace", link="shank", point=(0.2, 0.03)),
         ],
         gravity=(0.0, -9.81),
-    )
-
-
-def leg_inputs(rng: np.random.Generator, batch: tuple[int, ...]) -> dict[str, np.ndarray]:
-    return dict(
-        theta=rng.uniform(-3, 3, batch + (3,)),
-        theta_dot=rng.uniform(-5, 5, batch + (3,)),
-        theta_ddot=rng.uniform(-20, 20, batch + (3,)),
-        muscle_forces=rng.uniform(0, 500, batch + (3,)),
-        contact_forces=rng.uniform(-300, 300, batch + (3, 2)),
-        contact_points=rng.uniform(-0.2, 0.4, batch + (3, 2)),
-        contact_moments=rng.uniform(-5, 5, batch + (3,)),
-        base_acceleration=rng.uniform(-3, 3, batch + (2,)),
     )
 
 

@@ -12,29 +12,9 @@ import numpy as np
 import pytest
 
 import jointload as jl
+from _chains import named_leg
 
 PROTOCOLS = range(2, pickle.HIGHEST_PROTOCOL + 1)
-
-
-def leg() -> jl.Chain:
-    return jl.Chain(
-        links=[
-            jl.Link("thigh", length=0.451, mass=6.85, com=(0.195, 0.0), inertia=0.145, joint="hip"),
-            jl.Link("shank", length=0.406, mass=2.86, com=(0.176, 0.01), inertia=0.043, joint="knee"),
-            jl.Link("foot", length=0.162, mass=1.00, com=(0.05, 0.02), inertia=0.020, joint="ankle"),
-        ],
-        base=jl.Base("pelvis", mass=10.0, com=(0.0, 0.1)),
-        muscles=[
-            jl.Muscle("rectus_femoris", ("pelvis", (0.03, 0.05)), ("shank", (0.06, 0.03)), max_force=1200.0),
-            jl.Muscle("gastrocnemius", (1, (0.40, -0.03)), (3, (-0.05, 0.0)), max_force=1500.0),
-            jl.Muscle("soleus", ("shank", (0.1, -0.02)), ("foot", (-0.04, 0.01)), max_force=3000.0),
-        ],
-        contacts=[
-            jl.Contact("ground", link="foot", point=(0.1, 0.0)),
-            jl.Contact("seat", link=0),
-            jl.Contact("brace", link="shank", point=(0.2, 0.03)),
-        ],
-    )
 
 
 def inputs(seed: int, batch: tuple[int, ...] = (4, 6)) -> dict[str, np.ndarray]:
@@ -75,7 +55,7 @@ def check(copy: object, original: object, attributes: tuple[str, ...]) -> None:
 
 
 def test_chains_and_their_parts() -> None:
-    chain = leg()
+    chain = named_leg()
     for part in (*chain.links, chain.base, *chain.muscles, *chain.contacts):
         for copy in round_trips(part):
             assert copy == part
@@ -87,7 +67,7 @@ RESULT_ATTRIBUTES = ("batch_shape", "n_links", "formulation", "outputs", "source
 
 
 def test_inverse_dynamics() -> None:
-    chain = leg()
+    chain = named_leg()
     x = inputs(1)
     for res in (
         chain.inverse_dynamics(**x),
@@ -115,7 +95,7 @@ def test_inverse_dynamics() -> None:
 
 def test_inverse_dynamics_written_into_the_callers_arrays() -> None:
     # The result refers to the caller's arrays; the copy holds its own, read-only.
-    chain = leg()
+    chain = named_leg()
     x = inputs(2)
     out = {"joint_force": np.empty((4, 6, 3, 2))}
     res = chain.inverse_dynamics(**x, outputs=["joint_force"], out=out)
@@ -126,7 +106,7 @@ def test_inverse_dynamics_written_into_the_callers_arrays() -> None:
 
 
 def test_forward_dynamics() -> None:
-    chain = leg()
+    chain = named_leg()
     x = inputs(3)
     res = chain.forward_dynamics(x["theta"], x["theta_dot"], muscle_forces=x["muscle_forces"])
     for copy in round_trips(res):
@@ -134,7 +114,7 @@ def test_forward_dynamics() -> None:
 
 
 def test_induced() -> None:
-    chain = leg()
+    chain = named_leg()
     x = inputs(4)
     res = chain.induced(x["theta"], x["theta_dot"], muscle_forces=x["muscle_forces"], constraints=["ground"], joints=["knee"])
     names = ("theta_ddot", "joint_force", "constraint_force", "theta_ddot_contributions", "joint_force_contributions",
@@ -149,7 +129,7 @@ def test_induced() -> None:
 
 
 def test_static_optimization() -> None:
-    chain = leg()
+    chain = named_leg()
     x = inputs(5)
     res = chain.static_optimization(x["theta"], x["theta_dot"], x["theta_ddot"], reserves=[1.0, 1.0, 1.0], joints=[2, 3])
     assert "optimal" in set(res.status.ravel())
@@ -160,7 +140,7 @@ def test_static_optimization() -> None:
 
 
 def test_a_tampered_state_is_a_typed_error() -> None:
-    chain = leg()
+    chain = named_leg()
     x = inputs(6)
     res = chain.inverse_dynamics(**x, contributions=True)
     rebuild, state = res.__reduce__()
@@ -189,7 +169,7 @@ def compute_there(chain: jl.Chain, x: dict[str, np.ndarray]) -> tuple[int, jl.In
 
 def test_a_chain_sent_to_a_worker_process_computes_the_same_results() -> None:
     distributed = pytest.importorskip("distributed")
-    chain = leg()
+    chain = named_leg()
     x = inputs(7, (50,))
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR

@@ -23,6 +23,7 @@ distributed = pytest.importorskip("distributed")
 dask = pytest.importorskip("dask")
 
 import jointload.xarray as jx  # noqa: E402
+from _chains import leg_inputs, named_leg  # noqa: E402
 
 # Per-sample dimensions of the inputs, spelled out here rather than read from the package.
 DIMS = {
@@ -50,42 +51,6 @@ UNITS = {
     "joint_force_contributions": "N",
     "muscle_torque_contributions": "N m",
 }
-
-
-def leg() -> jl.Chain:
-    """Named joints (hip, knee, ankle) that differ from the link names, so that a coordinate
-    taken from the wrong list shows."""
-    return jl.Chain(
-        links=[
-            jl.Link("thigh", length=0.451, mass=6.85, com=(0.195, 0.0), inertia=0.145, joint="hip"),
-            jl.Link("shank", length=0.406, mass=2.86, com=(0.176, 0.01), inertia=0.043, joint="knee"),
-            jl.Link("foot", length=0.162, mass=1.00, com=(0.05, 0.02), inertia=0.020, joint="ankle"),
-        ],
-        base=jl.Base("pelvis", mass=10.0, com=(0.0, 0.1)),
-        muscles=[
-            jl.Muscle("rectus_femoris", ("pelvis", (0.03, 0.05)), ("shank", (0.06, 0.03)), max_force=1200.0),
-            jl.Muscle("gastrocnemius", (1, (0.40, -0.03)), (3, (-0.05, 0.0)), max_force=1500.0),
-            jl.Muscle("soleus", ("shank", (0.1, -0.02)), ("foot", (-0.04, 0.01)), max_force=3000.0),
-        ],
-        contacts=[
-            jl.Contact("ground", link="foot", point=(0.1, 0.0)),
-            jl.Contact("seat", link=0),
-            jl.Contact("brace", link="shank", point=(0.2, 0.03)),
-        ],
-    )
-
-
-def inputs(rng: np.random.Generator, batch: tuple[int, ...]) -> dict[str, np.ndarray]:
-    return dict(
-        theta=rng.uniform(-3, 3, batch + (3,)),
-        theta_dot=rng.uniform(-5, 5, batch + (3,)),
-        theta_ddot=rng.uniform(-20, 20, batch + (3,)),
-        muscle_forces=rng.uniform(0, 500, batch + (3,)),
-        contact_forces=rng.uniform(-300, 300, batch + (3, 2)),
-        contact_points=rng.uniform(-0.2, 0.4, batch + (3, 2)),
-        contact_moments=rng.uniform(-5, 5, batch + (3,)),
-        base_acceleration=rng.uniform(-3, 3, batch + (2,)),
-    )
 
 
 def labelled(x: dict[str, np.ndarray], batch: tuple[str, ...] = BATCH) -> dict[str, "xr.DataArray"]:
@@ -124,8 +89,8 @@ def test_missing_xarray_is_an_import_error_naming_the_extra() -> None:
 
 
 def test_inverse_dynamics_equals_the_numpy_api_to_the_bit_with_named_dims() -> None:
-    chain = leg()
-    x = inputs(np.random.default_rng(1), (3, 7))
+    chain = named_leg()
+    x = leg_inputs(np.random.default_rng(1), (3, 7))
     ds = jx.inverse_dynamics(chain, **labelled(x), contributions=True, link_frame="proximal", frame_angle=0.2)
     res = chain.inverse_dynamics(**x, contributions=True)
     for name in jl.OUTPUTS + jl.CONTRIBUTION_OUTPUTS:
@@ -151,8 +116,8 @@ def test_inverse_dynamics_equals_the_numpy_api_to_the_bit_with_named_dims() -> N
 
 
 def test_dimension_order_label_order_and_broadcasting_follow_the_names() -> None:
-    chain = leg()
-    x = inputs(np.random.default_rng(2), (3, 7))
+    chain = named_leg()
+    x = leg_inputs(np.random.default_rng(2), (3, 7))
     ref = chain.inverse_dynamics(**x)
     given = labelled(x)
     # theta with its dimensions in another order and its links labelled in another order.
@@ -170,8 +135,8 @@ def test_dimension_order_label_order_and_broadcasting_follow_the_names() -> None
 
 
 def test_a_dataset_of_inputs_and_explicit_arguments_over_it() -> None:
-    chain = leg()
-    x = inputs(np.random.default_rng(3), (2, 5))
+    chain = named_leg()
+    x = leg_inputs(np.random.default_rng(3), (2, 5))
     ds_in = xr.Dataset(labelled(x))
     other = np.zeros_like(x["muscle_forces"])
     ds = jx.inverse_dynamics(chain, ds_in, muscle_forces=xr.DataArray(other, dims=BATCH + ("muscle",)))
@@ -181,8 +146,8 @@ def test_a_dataset_of_inputs_and_explicit_arguments_over_it() -> None:
 
 
 def test_selected_joints_get_their_own_dimension() -> None:
-    chain = leg()
-    x = inputs(np.random.default_rng(4), (2, 5))
+    chain = named_leg()
+    x = leg_inputs(np.random.default_rng(4), (2, 5))
     ds = jx.inverse_dynamics(chain, **labelled(x), contributions=True, joints=["ankle", "knee"], link_frame="distal")
     res = chain.inverse_dynamics(**x, contributions=True, joints=["ankle", "knee"])
     assert ds.joint_torque_contributions.dims == BATCH + ("selected_joint", "source")
@@ -204,16 +169,16 @@ def test_selected_joints_get_their_own_dimension() -> None:
 
 
 def test_outputs_chooses_the_variables() -> None:
-    chain = leg()
-    x = inputs(np.random.default_rng(5), (2, 5))
+    chain = named_leg()
+    x = leg_inputs(np.random.default_rng(5), (2, 5))
     ds = jx.inverse_dynamics(chain, **labelled(x), outputs=("joint_torque", "joint_force"))
     assert sorted(ds.data_vars) == ["joint_force", "joint_torque"]
     assert same(ds.joint_force.values, chain.inverse_dynamics(**x).joint_force)
 
 
 def test_forward_dynamics_induced_static_optimization_and_moment_arms_equal_the_numpy_api() -> None:
-    chain = leg()
-    x = inputs(np.random.default_rng(6), (2, 6))
+    chain = named_leg()
+    x = leg_inputs(np.random.default_rng(6), (2, 6))
     x["theta_ddot"] *= 0.05
     given = labelled(x)
     tau = np.random.default_rng(7).uniform(-50, 50, (2, 6, 3))
@@ -259,8 +224,8 @@ def test_forward_dynamics_induced_static_optimization_and_moment_arms_equal_the_
 
 
 def test_bad_inputs_are_typed_errors_naming_the_argument() -> None:
-    chain = leg()
-    x = labelled(inputs(np.random.default_rng(8), (2, 3)))
+    chain = named_leg()
+    x = labelled(leg_inputs(np.random.default_rng(8), (2, 3)))
     th, thd, thdd = x["theta"], x["theta_dot"], x["theta_ddot"]
     with pytest.raises(jl.ShapeError, match=r"theta: expected a DataArray with a 'link' dimension.*\('trial', 'time', 'joint'\)"):
         jx.inverse_dynamics(chain, th.rename(link="joint"), thd, thdd)
@@ -292,7 +257,7 @@ def test_bad_inputs_are_typed_errors_naming_the_argument() -> None:
 
 def chunked_inputs(n: int = 1003, chunk: int = 300) -> tuple[dict[str, np.ndarray], dict[str, "xr.DataArray"]]:
     """n samples along `time`, dask-backed in chunks of `chunk` (several, the last shorter)."""
-    x = inputs(np.random.default_rng(9), (n,))
+    x = leg_inputs(np.random.default_rng(9), (n,))
     lazy = {k: xr.DataArray(v, dims=("time",) + DIMS[k]).chunk(time=chunk) for k, v in x.items()}
     # Chunks along a per-sample dimension too: they are made one before the call.
     lazy["contact_forces"] = lazy["contact_forces"].chunk(contact=2, xy=1)
@@ -307,7 +272,7 @@ def check_chunked(ds: "xr.Dataset", x: dict[str, np.ndarray], chain: jl.Chain) -
 
 
 def test_dask_chunks_on_the_threaded_scheduler_equal_one_numpy_call() -> None:
-    chain = leg()
+    chain = named_leg()
     x, lazy = chunked_inputs()
     assert lazy["theta"].chunks == ((300, 300, 300, 103), (3,))
     ds = jx.inverse_dynamics(chain, **lazy, contributions=True, link_frame="distal")
@@ -322,7 +287,7 @@ def test_dask_chunks_on_the_threaded_scheduler_equal_one_numpy_call() -> None:
 
 
 def test_dask_chunks_on_a_process_cluster_equal_one_numpy_call(cluster) -> None:
-    chain = leg()
+    chain = named_leg()
     x, lazy = chunked_inputs(n=1201, chunk=250)
     ds = jx.inverse_dynamics(chain, **lazy, contributions=True, link_frame="distal")
     computed = cluster.compute(ds).result()
@@ -333,7 +298,7 @@ def test_dask_chunks_on_a_process_cluster_equal_one_numpy_call(cluster) -> None:
 
 
 def test_static_optimization_chunks_equal_the_calls_on_each_chunk(cluster) -> None:
-    chain = leg()
+    chain = named_leg()
     t = np.linspace(0.0, 2.0, 701)[:, None]
     theta = np.concatenate([np.sin(t) - 1.5, 0.8 * np.sin(t) - 1.6, 0.3 * np.sin(t)], axis=1)
     theta_dot = np.gradient(theta, t[:, 0], axis=0)
@@ -353,8 +318,8 @@ def test_static_optimization_chunks_equal_the_calls_on_each_chunk(cluster) -> No
 
 
 def test_dask_chunks_over_trials_of_forward_dynamics_and_induced(cluster) -> None:
-    chain = leg()
-    x = inputs(np.random.default_rng(10), (5, 40))
+    chain = named_leg()
+    x = leg_inputs(np.random.default_rng(10), (5, 40))
     lazy = {k: v.chunk(trial=2) for k, v in labelled(x).items()}
     fd = cluster.compute(jx.forward_dynamics(chain, lazy["theta"], lazy["theta_dot"], muscle_forces=lazy["muscle_forces"]))
     assert same(

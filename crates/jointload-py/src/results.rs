@@ -118,14 +118,7 @@ pub(crate) fn state_array(obj: &Bound<'_, PyAny>, argument: &str, expected: &[us
             "{argument}: expected a C-contiguous, aligned array, found one that is not"
         )));
     }
-    if array.shape() != expected {
-        return Err(shape(
-            argument,
-            Extent::Shape(expected.to_vec()),
-            Extent::Shape(array.shape().to_vec()),
-            "the shape the pickled result was computed with",
-        ));
-    }
+    state_shape(argument, expected, array.shape())?;
     Ok(freeze(array.clone()))
 }
 
@@ -147,16 +140,22 @@ pub(crate) fn state_other(
         )));
     }
     let array = obj.cast::<PyUntypedArray>()?;
-    if array.shape() != expected {
-        return Err(shape(
-            argument,
-            Extent::Shape(expected.to_vec()),
-            Extent::Shape(array.shape().to_vec()),
-            "the shape the pickled result was computed with",
-        ));
-    }
+    state_shape(argument, expected, array.shape())?;
     obj.getattr("flags")?.setattr("writeable", false)?;
     Ok(obj.clone().unbind())
+}
+
+/// A pickled result's array has the shape the result was computed with.
+fn state_shape(argument: &str, expected: &[usize], found: &[usize]) -> PyResult<()> {
+    if found == expected {
+        return Ok(());
+    }
+    Err(shape(
+        argument,
+        Extent::Shape(expected.to_vec()),
+        Extent::Shape(found.to_vec()),
+        "the shape the pickled result was computed with",
+    ))
 }
 
 /// What an object of a pickled state is, for error messages: its type, and its dtype when it
