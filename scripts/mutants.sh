@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Mutation testing of the core crate with cargo-mutants: every function of crates/jointload
+# (the stages, the algorithms, the contributions, the frames, the model's validation, the
+# driver) is mutated in turn and the workspace's Rust tests must catch each mutant.
+# paper.rs is left out: it is the tests' oracle, not code the results come from.
+#
+#   bash scripts/mutants.sh                       # everything (about 2,800 mutants: many hours on 2 cores)
+#   bash scripts/mutants.sh --shard 3/16          # one part of 16 (run the parts on several machines)
+#   bash scripts/mutants.sh -f crates/jointload/src/frames.rs   # one file
+#
+# Results go to mutants.out/ (caught.txt, missed.txt, timeout.txt, unviable.txt). Mutants that
+# cannot change any output are listed, with the reason, in scripts/mutants-equivalent.txt; the
+# score is caught / (caught + missed - equivalent).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+command -v cargo-mutants >/dev/null || cargo install cargo-mutants --locked
+cargo mutants --package jointload \
+    --test-package jointload --test-package jointload-suite \
+    --exclude crates/jointload/src/paper.rs \
+    --minimum-test-timeout 120 \
+    "$@"
