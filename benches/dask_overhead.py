@@ -113,11 +113,16 @@ def main() -> None:
             wait(futures_of(held))
             del held
 
+        import dask
+
+        blocks = [a.to_delayed().ravel() for a in raw]  # each input's chunks, in order
+
         def plain_dask() -> None:
-            # The same per-chunk calls as a bare dask.array.map_blocks, without xarray (keeping
-            # joint_torque only: one output array per chunk).
-            held = client.persist(da.map_blocks(torques, *raw, chain=chain, dtype=np.float64))
-            wait(futures_of(held))
+            # The same per-chunk calls without xarray: one dask task per chunk, holding both
+            # outputs (the same memory as the xarray path holds).
+            tasks = [dask.delayed(both)(a, b, c, chain) for a, b, c in zip(*blocks)]
+            held = client.persist(tasks)
+            wait(held)
             del held
 
         paths = {
@@ -157,17 +162,20 @@ def main() -> None:
     print(row("in-process, one call, 1 thread", t["one"]))
     workers = f"{args.workers} worker processes x 1 thread"
     print(row(f"jl.xarray on dask, {workers}, {threads} jointload thread(s) per chunk", t["dask"]))
-    print(row(f"bare dask.array.map_blocks of the same calls, {workers}", t["plain"]))
+    print(row(f"bare dask tasks of the same calls (no xarray), {workers}", t["plain"]))
     if t_gather is not None:
         print(f"| (gathering both outputs into this process, after) | {t_gather:.3f} | | |")
     print()
     print(f"overhead of the dask path over one in-process call on all cores: {t['dask'] / t['all'] - 1:+.1%} (target <= +20 %)")
     print(f"overhead of the dask path over one in-process call on one thread: {t['dask'] / t['one'] - 1:+.1%}")
-    print(f"jl.xarray over bare map_blocks: {t['dask'] / t['plain'] - 1:+.1%}")
+    print(f"jl.xarray over bare dask tasks: {t['dask'] / t['plain'] - 1:+.1%}")
 
 
-def torques(theta: np.ndarray, theta_dot: np.ndarray, theta_ddot: np.ndarray, chain: jl.Chain) -> np.ndarray:
-    return chain.inverse_dynamics(theta, theta_dot, theta_ddot, outputs=OUTPUTS, threads=1).joint_torque
+def both(
+    theta: np.ndarray, theta_dot: np.ndarray, theta_ddot: np.ndarray, chain: jl.Chain
+) -> tuple[np.ndarray, np.ndarray]:
+    res = chain.inverse_dynamics(theta, theta_dot, theta_ddot, outputs=OUTPUTS, threads=1)
+    return res.joint_torque, res.joint_force
 
 
 if __name__ == "__main__":
