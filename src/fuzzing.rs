@@ -110,9 +110,22 @@ pub fn batch(data: &[u8]) {
     let formulation = if b.byte() % 2 == 0 { Formulation::Distal } else { Formulation::Proximal };
     let options = Options { formulation, parallelism: Parallelism::Sequential };
     if let Ok(out) = inverse_dynamics(&chain, &inputs, &options) {
+        // Every output, split into its samples.
+        let all = [
+            &out.joint_torque,
+            &out.joint_force,
+            &out.spanning_muscle_force,
+            &out.intersegmental_force,
+            &out.muscle_torque,
+            &out.residual_torque,
+            &out.force_residual,
+            &out.com_acceleration,
+        ];
         for s in 0..big_n {
-            let mut sample =
-                out.joint_torque[s * n..(s + 1) * n].iter().chain(&out.joint_force[s * 2 * n..(s + 1) * 2 * n]);
+            let mut sample = all.iter().flat_map(|o| {
+                let per = o.len() / big_n;
+                &o[s * per..(s + 1) * per]
+            });
             let finite = sample.clone().all(|x| x.is_finite());
             assert!(finite || sample.all(|x| x.is_nan()), "sample {s} is partly NaN: {out:?}");
         }

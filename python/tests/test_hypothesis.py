@@ -135,7 +135,7 @@ def test_hostile_inputs_raise_only_documented_errors(case, data) -> None:
         return
     # Accepted: every sample is either all finite or (a non-finite or overflowing input) all NaN.
     batch = res.joint_torque.shape[:-1]
-    for name in ("joint_torque", "joint_force"):
-        out = getattr(res, name).reshape(batch + (int(np.prod(getattr(res, name).shape[len(batch):])),))
-        finite = np.isfinite(out)
-        assert np.all(finite.all(axis=-1) | np.isnan(out).all(axis=-1)), name
+    flat = [getattr(res, name).reshape(batch + (-1,)) if getattr(res, name).size else
+            getattr(res, name).reshape(batch + (0,)) for name in OUTPUTS]
+    out = np.concatenate(flat, axis=-1)  # every output of each sample
+    assert np.all(np.isfinite(out).all(axis=-1) | np.isnan(out).all(axis=-1))

@@ -326,6 +326,17 @@ UNCLEAR = {
                     TypeError, "component: expected a str, found int"),
     "exponent='x'": (lambda: _two().static_optimization(_Z, _Z, _Z, exponent="x"), TypeError,
                      "exponent: expected a real number, found str"),
+    "exponent=10**400": (lambda: _two().static_optimization(_Z, _Z, _Z, exponent=10**400), jl.InputError,
+                         "exponent: expected a real number, found an int too large for a float"),
+    "indent=2**70": (lambda: _two().to_json(indent=2**70), jl.InputError,
+                     "indent: expected None or a whole number >= 0 (at most 64 is used), found 1180591620717411303424"),
+    "json with a surrogate": (lambda: jl.Chain.from_json("\ud800"), jl.ModelError,
+                              "json: expected text (valid Unicode), found a str with an unpaired surrogate"),
+    "json null": (lambda: jl.Chain.from_json("null"), jl.ModelError, "json: invalid type: null, expected a chain "
+                  "description (an object with \"links\""),
+    "1-number point": (
+        lambda: jl.Chain.from_json('{"links":[{"name":"a","length":1,"mass":1,"com":[0],"inertia":0}]}'),
+        jl.ModelError, "expected a point [x, y] of 2 numbers, found 1 number at line 1"),
 }
 
 
@@ -335,6 +346,16 @@ def test_errors_name_the_argument_and_what_was_expected(case: str) -> None:
     with pytest.raises(kind) as e:
         call()
     assert message in str(e.value)
+
+
+def test_numpy_bools_and_strings_are_accepted_as_options() -> None:
+    c = _two()
+    th = np.random.default_rng(1).uniform(-1, 1, (4, 2))
+    ref = c.inverse_dynamics(th, th, th, contributions=True, formulation="proximal")
+    got = c.inverse_dynamics(th, th, th, contributions=np.True_, formulation=np.str_("proximal"))
+    assert got.joint_torque_contributions.tobytes() == ref.joint_torque_contributions.tobytes()
+    with pytest.raises(TypeError, match="contributions: expected True or False, found int"):
+        c.inverse_dynamics(th, th, th, contributions=0)
 
 
 def test_none_means_the_default_for_options() -> None:
@@ -364,22 +385,21 @@ def test_an_input_that_another_threads_call_writes_into_is_named() -> None:
     theta = np.random.default_rng(4).uniform(-2, 2, (N, n))
     z = np.zeros_like(theta)
     tensions = np.full((N, 60), 10.0)
-    out = np.empty((N, n))
+    out = np.full((N, n), np.nan)
     worker = threading.Thread(target=lambda: c.inverse_dynamics(theta, z, z, muscle_forces=tensions,
                                                                  outputs="joint_torque", out={"joint_torque": out},
                                                                  threads=1))
     worker.start()
-    seen = []
-    small = np.zeros((1, n))
-    while worker.is_alive():
-        try:
-            # out's rows as the angles of another call, while the first writes them.
-            c.inverse_dynamics(out, z, z, muscle_forces=tensions, outputs="joint_torque", threads=1)
-        except jl.InputError as e:
-            seen.append(str(e))
-            break
-        c.inverse_dynamics(small, small, small)
-    worker.join()
-    if not seen:
+    # Once the first sample is written, the first call holds out for writing until it returns.
+    while worker.is_alive() and np.isnan(out[0, 0]):
+        pass
+    if not worker.is_alive():
+        worker.join()
         pytest.skip("the first call ended before the second could start")
-    assert seen[0].startswith("theta: expected an array that no call is writing into"), seen[0]
+    with pytest.raises(jl.InputError) as e:
+        # out as the angles of another call, while the first writes it.
+        c.inverse_dynamics(out, z, z, muscle_forces=tensions, outputs="joint_torque", threads=1)
+    alive = worker.is_alive()
+    worker.join()
+    assert str(e.value).startswith("theta: expected an array that no call is writing into"), str(e.value)
+    assert alive or not np.isnan(out).any()

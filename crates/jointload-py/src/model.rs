@@ -53,6 +53,11 @@ pub(crate) fn extract_number(obj: &Bound<'_, PyAny>, argument: &str) -> PyResult
         return Err(PyTypeError::new_err(format!("{argument}: expected a real number, found bool")));
     }
     obj.extract::<f64>().map_err(|e| {
+        if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(obj.py()) {
+            return InputError::new_err(format!(
+                "{argument}: expected a real number, found an int too large for a float"
+            ));
+        }
         or_replace(e, || PyTypeError::new_err(format!("{argument}: expected a real number, found {}", type_name(obj))))
     })
 }
@@ -755,6 +760,9 @@ impl PyChain {
             Some(i) => match i.extract::<i64>() {
                 Ok(k) if k >= 0 => Some(k as usize),
                 Ok(k) => return Err(invalid_option("indent", "None or a whole number >= 0", k)),
+                Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(i.py()) => {
+                    return Err(invalid_option("indent", "None or a whole number >= 0 (at most 64 is used)", i.repr()?))
+                }
                 Err(e) => {
                     return Err(or_replace(e, || {
                         PyTypeError::new_err(format!(
@@ -781,8 +789,9 @@ impl PyChain {
 
     /// A chain from the JSON of `to_json()`; validated like the constructor (ModelError).
     #[classmethod]
-    fn from_json(_cls: &Bound<'_, PyType>, s: &str) -> PyResult<Self> {
-        let spec: ChainSpec = serde_json::from_str(s).map_err(|e| match e.classify() {
+    fn from_json(_cls: &Bound<'_, PyType>, s: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let s = text(s, "json", true)?;
+        let spec: ChainSpec = serde_json::from_str(&s).map_err(|e| match e.classify() {
             // Valid JSON that is not a model: serde's message says what was expected and found.
             serde_json::error::Category::Data => ModelError::new_err(format!("json: {e}")),
             _ => ModelError::new_err(format!("json: expected a chain description, {e}")),

@@ -130,10 +130,12 @@ pub(crate) fn text_option(obj: Option<&Bound<'_, PyAny>>, argument: &str, defaul
 pub(crate) fn flag(obj: Option<&Bound<'_, PyAny>>, argument: &str, default: bool) -> PyResult<bool> {
     match obj.filter(|o| !o.is_none()) {
         None => Ok(default),
-        Some(o) => match o.cast::<pyo3::types::PyBool>() {
-            Ok(b) => Ok(b.is_true()),
-            Err(_) => Err(PyTypeError::new_err(format!("{argument}: expected True or False, found {}", type_name(o)))),
-        },
+        // Python's bools and numpy's (numpy.bool_); not integers.
+        Some(o) => o.extract::<bool>().map_err(|e| {
+            or_replace(e, || {
+                PyTypeError::new_err(format!("{argument}: expected True or False, found {}", type_name(o)))
+            })
+        }),
     }
 }
 

@@ -201,17 +201,26 @@ fn point<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<[f64; 2]
             f.write_str("a point [x, y] of 2 numbers")
         }
         fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> std::result::Result<[f64; 2], A::Error> {
-            let mut values = Vec::with_capacity(2);
-            while let Some(v) = seq.next_element::<f64>()? {
-                values.push(v);
+            let mut values = [0.0; 2];
+            let mut count = 0usize;
+            while count < 2 {
+                match seq.next_element::<f64>()? {
+                    Some(v) => values[count] = v,
+                    None => break,
+                }
+                count += 1;
             }
-            match values[..] {
-                [x, y] => Ok([x, y]),
-                _ => Err(serde::de::Error::custom(format!(
-                    "expected a point [x, y] of 2 numbers, found {} numbers",
-                    values.len()
-                ))),
+            // The rest is only counted (the whole array must be read for the message).
+            while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                count += 1;
             }
+            if count == 2 {
+                return Ok(values);
+            }
+            Err(serde::de::Error::custom(format!(
+                "expected a point [x, y] of 2 numbers, found {count} number{}",
+                if count == 1 { "" } else { "s" }
+            )))
         }
     }
     d.deserialize_seq(Point)
@@ -250,6 +259,9 @@ fn default_gravity() -> [f64; 2] {
 
 /// The plain description of a chain, as written by users and stored in JSON.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(
+    expecting = "a chain description (an object with \"links\", and optionally \"base\", \"muscles\", \"contacts\", \"gravity\")"
+)]
 pub struct ChainSpec {
     /// Links 1..=n, from the base outward.
     pub links: Vec<Link>,
