@@ -119,3 +119,18 @@ fn joint_forces_resolve_on_either_side_as_defined() {
     let p = resolve(Side::Proximal, None);
     assert!(close(p[0], -3.0) && close(p[1], -5.0));
 }
+
+#[test]
+fn joints_outside_the_chain_are_refused_by_the_link_frame_resolution() {
+    let c = leg();
+    let theta = [0.3, 1.1, -0.4];
+    let phi = [1.0, 2.0];
+    for bad in [0usize, 4] {
+        let mut out = vec![0.0; 2];
+        let e = resolve_joint_forces(&c, &theta, &[bad], 1, &phi, Side::Distal, None, &mut out).unwrap_err();
+        assert!(e.to_string().contains("joints: expected joint numbers in 1..=3"), "{bad}: {e}");
+    }
+    // Joint 3, the last, is one of them.
+    let mut out = vec![0.0; 2];
+    resolve_joint_forces(&c, &theta, &[3], 1, &phi, Side::Distal, None, &mut out).unwrap();
+}
