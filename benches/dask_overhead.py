@@ -31,12 +31,12 @@ import argparse
 import gc
 import logging
 import os
-import platform
 import time
 
 import numpy as np
 
 import jointload as jl
+from compare import cpu_model  # the peer-comparison script beside this one names the machine the same way
 
 OUTPUTS = ("joint_torque", "joint_force")
 
@@ -56,17 +56,6 @@ def take(block: np.ndarray, k: int) -> np.ndarray:
     return np.ascontiguousarray(block[:, k, :])
 
 
-def cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=10**7)
@@ -76,7 +65,7 @@ def main() -> None:
     parser.add_argument("--no-gather", action="store_true", help="skip timing the gather of the outputs")
     args = parser.parse_args()
     n_samples, chain = args.samples, chain3()
-    print(f"machine: {cpu_name()}, {os.cpu_count()} logical CPUs; jointload {jl.__version__}")
+    print(f"machine: {cpu_model()}, {os.cpu_count()} logical CPUs; jointload {jl.__version__}")
     print(f"N = {n_samples:,} samples, n = 3 links, outputs={OUTPUTS}, chunks of {args.chunk:,}")
 
     # In-process inputs (one call on numpy arrays) and the cluster's (generated there) live side
