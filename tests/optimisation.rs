@@ -87,6 +87,12 @@ fn seq() -> Parallelism {
 }
 
 /// The muscle set of a case with upper bounds, and the joints its muscles span.
+/// The case's velocities and accelerations scaled down (0.2 and 0.05), so that its torques
+/// are of a size the muscles can mostly meet.
+fn slowed(case: &Case) -> (Vec<f64>, Vec<f64>) {
+    (case.theta_dot.iter().map(|x| x * 0.2).collect(), case.theta_ddot.iter().map(|x| x * 0.05).collect())
+}
+
 fn setup(case: &Case, seed: u64) -> (Vec<f64>, Vec<usize>) {
     let ch = &case.chain;
     let fmax: Vec<f64> = (0..ch.n_muscles()).map(|i| 200.0 + ((i as u64 * 7919 + seed) % 1800) as f64).collect();
@@ -109,8 +115,7 @@ proptest! {
         let (fmax, joints) = setup(&case, seed);
         prop_assume!(!joints.is_empty());
         // Torques of a size the muscles can mostly meet: scale the motion down.
-        let thdd: Vec<f64> = case.theta_ddot.iter().map(|x| x * 0.05).collect();
-        let thd: Vec<f64> = case.theta_dot.iter().map(|x| x * 0.2).collect();
+        let (thd, thdd) = slowed(&case);
         let inputs = Inputs::new(&case.theta, &thd, &thdd);
         let reserves = vec![5.0 + (seed % 20) as f64; n];
         // Degenerate on purpose: the last muscle's moment arms are the first one's.
@@ -178,8 +183,7 @@ proptest! {
         prop_assume!(m >= 1);
         let (fmax, joints) = setup(&case, seed);
         prop_assume!(!joints.is_empty());
-        let thdd: Vec<f64> = case.theta_ddot.iter().map(|x| x * 0.05).collect();
-        let thd: Vec<f64> = case.theta_dot.iter().map(|x| x * 0.2).collect();
+        let (thd, thdd) = slowed(&case);
         let inputs = Inputs::new(&case.theta, &thd, &thdd);
         let weights: Vec<f64> = (0..m).map(|i| 0.5 + (i % 3) as f64).collect();
         let settings = Settings {
@@ -337,8 +341,7 @@ proptest! {
         prop_assume!((1..=5).contains(&m));
         let (fmax, joints) = setup(&case, seed);
         prop_assume!(!joints.is_empty());
-        let thdd: Vec<f64> = case.theta_ddot.iter().map(|x| x * 0.05).collect();
-        let thd: Vec<f64> = case.theta_dot.iter().map(|x| x * 0.2).collect();
+        let (thd, thdd) = slowed(&case);
         let inputs = Inputs::new(&case.theta, &thd, &thdd);
         let weights: Vec<f64> = (0..m).map(|i| 0.5 + (i % 3) as f64).collect();
         let reserves = vec![5.0 + (seed % 20) as f64; n];
@@ -400,8 +403,7 @@ fn other_exponents_rarely_stop_at_the_iteration_limit() {
         }
         let fmax: Vec<f64> = (0..m).map(|i| 300.0 + 50.0 * i as f64).collect();
         let reserves = vec![30.0; ch.n_links()];
-        let thdd: Vec<f64> = case.theta_ddot.iter().map(|x| x * 0.05).collect();
-        let thd: Vec<f64> = case.theta_dot.iter().map(|x| x * 0.2).collect();
+        let (thd, thdd) = slowed(&case);
         for p in [1.5, 3.0] {
             let s = Settings {
                 exponent: p,
