@@ -6,14 +6,19 @@ source of every number.
   (Delp et al. 1990 geometry) as straight lines; a ``ground`` contact on the foot.
 * :func:`upper_limb` — thorax (the base), upper arm and forearm + hand; shoulder and elbow;
   the six muscles of OpenSim's arm26 (Holzbaur et al. 2005 geometry) as straight lines.
+* :func:`lifting` — pelvis (the base, fixed), trunk (head, neck, thorax and abdomen), both
+  upper arms, forearms and hands as one arm; low back, shoulder, elbow and wrist; an equivalent
+  erector spinae at the low back; a ``load`` contact in the hands, for the low back's
+  compression and shear when lifting.
 * :func:`leg_extension` — the seated knee extension on a bench (the demo's model): thigh as
   the base, shank + foot one link, quadriceps (patellar tendon) and two hamstrings.
 
 Reading joint torques anatomically: jointload's joint torque is counter-clockwise positive
 (the torque on link k at its proximal joint, world frame X forward and Y up). For the
 sagittal presets here, the subject faces +X and is seen from the right, so a positive torque
-is hip flexion, knee extension, ankle dorsiflexion, shoulder flexion and elbow flexion; :func:`anatomical_moments` returns the
-joint torques under those names (negate for the opposite motion).
+is hip flexion, knee extension, ankle dorsiflexion, low back extension, shoulder flexion and
+elbow flexion; :func:`anatomical_moments` returns the joint torques under those names (negate
+for the opposite motion).
 """
 
 from __future__ import annotations
@@ -30,7 +35,10 @@ __all__ = [
     "MOMENT_ARM_ERRORS",
     "UPPER_LIMB_MOMENT_ARM_ERRORS",
     "anatomical_moments",
+    "LIFTING_ERECTOR_SPINAE_MOMENT_ARMS",
+    "NIOSH_COMPRESSION_ACTION_LIMIT",
     "leg_extension",
+    "lifting",
     "lower_limb",
     "upper_limb",
 ]
@@ -41,6 +49,7 @@ ANATOMICAL: dict[str, str] = {
     "hip": "hip flexion",
     "knee": "knee extension",
     "ankle": "ankle dorsiflexion",
+    "low_back": "low back extension",
     "shoulder": "shoulder flexion",
     "elbow": "elbow flexion",
 }
@@ -259,6 +268,133 @@ def upper_limb(
         contacts=[jl.Contact("hand", link="forearm_hand", point=(fore.length, 0.0))],
         gravity=(0.0, -9.81),
         metadata=_metadata("upper_limb", body_mass, height, sex, side),
+    )
+
+
+# --- lifting --------------------------------------------------------------------------------
+
+# Winter (2009), Fig. 4.1 (after Drillis and Contini): heights above the floor, as fractions of
+# stature, of the glenohumeral joint and of the greater trochanter; Table 4.1's trunk rows run
+# between the two.
+SHOULDER_HEIGHT = 0.818
+TROCHANTER_HEIGHT = 0.530
+
+# The low-back joint of OpenSim's gait10dof18musc ("back", pelvis to torso; its low-back joint
+# after Anderson and Pandy 1999), in the pelvis frame (x forward, y up), m: the same model file
+# as jointload._gait10dof18musc, 0.1476 m above its hip centre.
+_BACK_IN_PELVIS = (-0.1007, 0.0815)
+
+# The compression at L5/S1 the revised NIOSH lifting equation is built on (Waters, Putz-Anderson,
+# Garg and Fine 1993, Ergonomics 36:749-776: 3.4 kN, the 1981 Work Practices Guide's action
+# limit), N.
+NIOSH_COMPRESSION_ACTION_LIMIT = 3400.0
+
+# The erector spinae line's moment arm about the low back (mm) at 0, 30, 60 and 90 deg of trunk
+# flexion, with the default 50 mm: the line runs from 50 mm behind the joint on the pelvis to a
+# point 50 mm behind and 50 mm above it on the trunk (test_models checks these against the
+# chain and against the geometry by hand).
+LIFTING_ERECTOR_SPINAE_MOMENT_ARMS: dict[float, float] = {0.0: 50.0, 30.0: 45.4, 60.0: 35.4, 90.0: 22.4}
+
+
+def _both_arms(segment: an.Segment, name: str, joint: str) -> jl.Link:
+    """A segment of both arms as one link (a lift with both hands, symmetric about the sagittal
+    plane): twice the mass and the moment of inertia, the same centre of mass."""
+    one = segment.link(name, joint=joint)
+    return jl.Link(name, one.length, 2.0 * one.mass, one.com, 2.0 * one.inertia, joint=joint)
+
+
+def lifting(
+    body_mass: float,
+    height: float,
+    sex: str = "male",
+    *,
+    erector_spinae_moment_arm: float = 0.05,
+    erector_spinae_max_force: float | None = None,
+) -> jl.Chain:
+    """The upper body lifting a load with both hands, in the sagittal plane, for the low back's
+    compression and shear; a subject of ``body_mass`` (kg) and ``height`` (m).
+
+    * Bodies: ``pelvis`` (the base, fixed; world origin at the low back, X forward, Y up),
+      ``trunk`` (head, neck, thorax and abdomen), ``upper_arm``, ``forearm`` and ``hand`` (both
+      arms as one: twice one arm's mass and moment of inertia); joints ``low_back``,
+      ``shoulder``, ``elbow``, ``wrist``. Upright, theta_1 = pi/2 (trunk flexion phi:
+      theta_1 = pi/2 - phi); arms hanging, theta = -pi/2.
+    * The low back: where OpenSim's gait10dof18musc puts its low-back joint, 0.1476 m above the
+      hip centre at the model's size (scaled with the thigh, as :func:`lower_limb` scales the
+      pelvis), taken as the boundary between Winter's abdomen (T12-L1 to L4-L5) and pelvis
+      (L4-L5 to the greater trochanter) segments. Ergonomic limits are quoted at L5/S1, the next
+      disc down: at this joint the moment of the load and the upper body differs from the one at
+      L5/S1 by their weight times the small horizontal offset between the two levels.
+    * Trunk: Winter (2009, Table 4.1) "trunk + head + neck" (greater trochanter to glenohumeral
+      joint: 0.578 of body mass, centre of mass 0.66 of the length from the trochanter, radius
+      of gyration 0.503) less the "pelvis" row below the low back (0.142 of body mass, centre of
+      mass 0.105 of its length from L4-L5; a point mass, the table giving it no radius): 0.436
+      of body mass, the head, neck, thorax and abdomen. Its length: the shoulder
+      (glenohumeral joint, 0.818 H) above the trochanter (0.530 H; Winter 2009, after Drillis
+      and Contini), less the low back's height above the hip.
+    * Arms: upper arm 0.186 H and forearm 0.146 H (Winter, after Drillis and Contini) with de
+      Leva's (1996, by ``sex``) masses, centres of mass and radii of gyration; the hand from
+      Winter (2009, Table 4.1, 0.108 H).
+    * ``erector_spinae``: one equivalent back extensor, a line from ``erector_spinae_moment_arm``
+      (default 50 mm, the single-equivalent-muscle moment arm of the classic static lifting
+      models, e.g. Chaffin, Andersson and Martin, Occupational Biomechanics) behind the low back
+      on the pelvis to a point as far behind and above it on the trunk: upright, its moment arm
+      is exactly that and its pull is parallel to the trunk. With flexion the moment arm falls
+      (``LIFTING_ERECTOR_SPINAE_MOMENT_ARMS``: 50, 45, 35, 22 mm at 0, 30, 60, 90 deg), as
+      imaging finds it does (Jorgensen et al. 2002, Proc. HFES 46:1061); its pull, anchored on
+      the pelvis, turns less than the trunk (5, 15, 27 deg off the trunk's axis at 30, 60, 90
+      deg), so it adds anterior shear that the classic models, whose extensor pulls along the
+      trunk, leave out. Give the moment arms of your choice with
+      ``static_optimization(..., moment_arms=)``. No trunk flexors: a flexion moment at the low
+      back needs a reserve. ``erector_spinae_max_force``: F_max (N), none by default, as the
+      published estimates of the back extensors' strength differ several-fold with the muscle
+      stress assumed; give ``max_forces=`` to :meth:`jointload.Chain.static_optimization`
+      otherwise. With one extensor its force is the low-back moment over the moment arm
+      whatever F_max is.
+    * A ``load`` contact in the hands, at the hand's centre of mass: give the load's weight (and
+      inertia) with ``contact_forces=``.
+
+    Compression and shear at the low back: ``res.joint_force_in_link_frame()[..., 0, :]``, the
+    pelvis's force on the trunk in the trunk's frame: compression along the trunk toward its
+    body, shear along the trunk's y axis (posterior): positive shear holds the trunk back
+    against sliding forward (the ergonomic "anterior shear"). Compare the compression with
+    ``NIOSH_COMPRESSION_ACTION_LIMIT`` (3400 N)."""
+    an.rows("de_leva", sex)  # checks sex
+    if not (isinstance(erector_spinae_moment_arm, (int, float)) and 0.0 < erector_spinae_moment_arm < 0.5):
+        raise ValueError(
+            f"erector_spinae_moment_arm: expected a distance in (0, 0.5) m, found {erector_spinae_moment_arm!r}"
+        )
+    hand = an.segment("hand", body_mass, height)  # checks body_mass and height
+    upper = an.segment("upper arm", body_mass, length=0.186 * height, table="de_leva", sex=sex)
+    fore = an.segment("forearm", body_mass, length=0.146 * height, table="de_leva", sex=sex)
+
+    winter = an.rows("winter")
+    above, pelvis = winter["trunk + head + neck"], winter["pelvis"]
+    assert above.gyration is not None
+    trochanter_to_shoulder = (SHOULDER_HEIGHT - TROCHANTER_HEIGHT) * height
+    k = 0.245 * height / _gait10dof18musc.GEOMETRY["segments"]["thigh"]["length"]
+    low_back = (_BACK_IN_PELVIS[1] - _gait10dof18musc.GEOMETRY["hip_in_pelvis"][1]) * k
+    # Distances along the trunk from the trochanter; the upper body is the whole less the
+    # pelvis, its centre of mass and moment of inertia by the parallel-axis theorem.
+    m_all, c_all = above.mass * body_mass, above.com * trochanter_to_shoulder
+    i_all = m_all * (above.gyration * trochanter_to_shoulder) ** 2
+    m_pelvis, c_pelvis = pelvis.mass * body_mass, (1.0 - pelvis.com) * low_back
+    m_trunk = m_all - m_pelvis
+    c_trunk = (m_all * c_all - m_pelvis * c_pelvis) / m_trunk
+    i_trunk = i_all - m_trunk * (c_trunk - c_all) ** 2 - m_pelvis * (c_pelvis - c_all) ** 2
+    trunk = jl.Link("trunk", trochanter_to_shoulder - low_back, m_trunk, (c_trunk - low_back, 0.0), i_trunk,
+                    joint="low_back")
+
+    d = float(erector_spinae_moment_arm)
+    return jl.Chain(
+        links=[trunk, _both_arms(upper, "upper_arm", "shoulder"), _both_arms(fore, "forearm", "elbow"),
+               _both_arms(hand, "hand", "wrist")],
+        base=jl.Base("pelvis"),
+        muscles=[jl.Muscle("erector_spinae", origin=("pelvis", (-d, 0.0)), insertion=("trunk", (d, d)),
+                           max_force=erector_spinae_max_force)],
+        contacts=[jl.Contact("load", link="hand", point=(hand.com_from_joint, 0.0))],
+        gravity=(0.0, -9.81),
+        metadata=_metadata("lifting", body_mass, height, sex, "both"),
     )
 
 

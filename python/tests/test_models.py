@@ -176,3 +176,161 @@ def test_bad_preset_options_say_what_was_expected() -> None:
         models.upper_limb(70.0, 1.7, lengths={"femur": 0.4})
     with pytest.raises(ValueError, match="expected table 'winter' or 'de_leva' and sex 'male' or 'female'"):
         models.lower_limb(70.0, 1.7, sex="other")
+
+
+# --- lifting -------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("sex", ["male", "female"])
+@pytest.mark.parametrize(("body_mass", "height"), SUBJECTS)
+def test_lifting_builds_for_a_range_of_subjects(body_mass: float, height: float, sex: str) -> None:
+    import pickle
+
+    chain = models.lifting(body_mass, height, sex=sex)
+    assert chain.joint_names == ("low_back", "shoulder", "elbow", "wrist") and chain.base_name == "pelvis"
+    assert chain.link_names == ("trunk", "upper_arm", "forearm", "hand")
+    assert {m.name: chain.spanned_joints(m.name) for m in chain.muscles} == {"erector_spinae": (1,)}
+    assert [c.name for c in chain.contacts] == ["load"]
+    trunk, upper, fore, hand = chain.links
+    # Winter (2009) Table 4.1: trunk + head + neck (0.578) less the pelvis (0.142); both arms:
+    # de Leva (1996) upper arm and forearm by sex, Winter's hand (0.006), twice.
+    assert trunk.mass == pytest.approx((0.578 - 0.142) * body_mass, rel=1e-12)
+    de_leva = {"male": (0.0271, 0.0162), "female": (0.0255, 0.0138)}[sex]
+    assert upper.mass == pytest.approx(2 * de_leva[0] * body_mass) and fore.mass == pytest.approx(2 * de_leva[1] * body_mass)
+    assert hand.mass == pytest.approx(2 * 0.006 * body_mass)
+    assert hand.inertia == pytest.approx(2 * 0.006 * body_mass * (0.297 * 0.108 * height) ** 2, rel=1e-12)
+    assert (upper.length, fore.length, hand.length) == pytest.approx((0.186 * height, 0.146 * height, 0.108 * height))
+    assert chain.metadata["model"] == "lifting" and chain.muscles[0].max_force is None
+    assert jl.Chain.from_json(chain.to_json()) == chain and pickle.loads(pickle.dumps(chain)) == chain
+    strong = models.lifting(body_mass, height, sex=sex, erector_spinae_max_force=5000.0)
+    assert strong.muscles[0].max_force == 5000.0
+
+
+def _upright_lifting(body_mass: float, height: float) -> tuple[jl.Chain, float, float, float]:
+    """The lifting chain with the trochanter-to-shoulder length, the low back's height above the
+    trochanter, and Winter's pelvis centre of mass above the trochanter, recomputed here from
+    the stature fractions and the OpenSim offsets."""
+    chain = models.lifting(body_mass, height)
+    length = (0.818 - 0.530) * height
+    low_back = (0.0815 + 0.0661) * 0.245 * height / 0.39585
+    return chain, length, low_back, (1.0 - 0.105) * low_back
+
+
+@pytest.mark.parametrize(("body_mass", "height"), SUBJECTS)
+def test_lifting_trunk_and_pelvis_make_winters_trunk_head_and_neck(body_mass: float, height: float) -> None:
+    """Oracle: Winter's own rows. The trunk link put back together with Winter's pelvis (a point
+    mass) is the "trunk + head + neck" row: 0.578 of body mass, centre of mass 0.66 of the
+    trochanter-to-shoulder length, radius of gyration 0.503 of it; with both arms hanging it is
+    close to the HAT row (centre of mass 0.626; de Leva's arms, not Winter's, so to 2 %)."""
+    chain, length, low_back, pelvis_com = _upright_lifting(body_mass, height)
+    trunk = chain.links[0]
+    assert trunk.length == pytest.approx(length - low_back, rel=1e-12)
+    m_pelvis = 0.142 * body_mass
+    y_trunk = low_back + trunk.com[0]
+    mass = trunk.mass + m_pelvis
+    com = (trunk.mass * y_trunk + m_pelvis * pelvis_com) / mass
+    inertia = trunk.inertia + trunk.mass * (y_trunk - com) ** 2 + m_pelvis * (pelvis_com - com) ** 2
+    assert mass == pytest.approx(0.578 * body_mass, rel=1e-12)
+    assert com == pytest.approx(0.66 * length, rel=1e-12)
+    assert inertia == pytest.approx(0.578 * body_mass * (0.503 * length) ** 2, rel=1e-12)
+    # Arms hanging from the shoulder: each segment's centre of mass below it.
+    upper, fore, hand = chain.links[1:]
+    drops = [upper.com[0], upper.length + fore.com[0], upper.length + fore.length + hand.com[0]]
+    arms = [(link.mass, length - drop) for link, drop in zip((upper, fore, hand), drops)]
+    hat_mass = mass + sum(m for m, _ in arms)
+    hat_com = (mass * com + sum(m * y for m, y in arms)) / hat_mass
+    assert hat_mass == pytest.approx(0.678 * body_mass, rel=0.01)
+    assert hat_com == pytest.approx(0.626 * length, rel=0.02)
+
+
+def test_lifting_erector_spinae_moment_arms() -> None:
+    """Oracle: the line's distance from the low back by hand (|P1 x P2| / |P2 - P1|, P1 on the
+    pelvis, P2 the trunk point turned with the trunk), and the table in the docs."""
+    d = 0.05
+    chain = models.lifting(75.0, 1.75)
+    flexion = np.array(sorted(models.LIFTING_ERECTOR_SPINAE_MOMENT_ARMS))
+    theta = np.column_stack([np.pi / 2 - np.radians(flexion)] + [np.full(flexion.size, -np.pi / 2)] * 3)
+    r = chain.moment_arms(theta)[:, 0, 0]
+    for phi, got, table in zip(np.radians(flexion), r, models.LIFTING_ERECTOR_SPINAE_MOMENT_ARMS.values()):
+        a = np.pi / 2 - phi
+        p1 = np.array([-d, 0.0])
+        p2 = d * np.array([np.cos(a), np.sin(a)]) + d * np.array([-np.sin(a), np.cos(a)])
+        by_hand = abs(p1[0] * p2[1] - p1[1] * p2[0]) / np.linalg.norm(p2 - p1)
+        assert got == pytest.approx(by_hand, rel=1e-12)
+        assert 1000.0 * got == pytest.approx(table, abs=0.05)
+    assert r[0] == pytest.approx(d, rel=1e-12)
+    wide = models.lifting(75.0, 1.75, erector_spinae_moment_arm=0.065)
+    assert wide.moment_arms(theta[:1])[0, 0, 0] == pytest.approx(0.065, rel=1e-12)
+
+
+@pytest.mark.parametrize("flexion_deg", [20.0, 45.0, 70.0])
+def test_lifting_low_back_compression_and_shear_by_hand(flexion_deg: float) -> None:
+    """A static stoop hold, upper arms hanging, forearms and hands held forward level, 15 kg in
+    the hands. Oracle: Newton on the upper body
+    by hand. The low-back moment is the weights' moments about the joint; the one extensor
+    carries it alone (F = M / r, r by hand); the pelvis's force on the trunk balances the
+    weights and the muscle's pull, resolved along the trunk (compression) and its y axis
+    (shear). Static optimisation then inverse dynamics with its forces must give the same."""
+    g, load_mass = 9.81, 15.0
+    chain = models.lifting(75.0, 1.75)
+    trunk, upper, fore, hand = chain.links
+    a = np.pi / 2 - np.radians(flexion_deg)
+    u, w = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+    shoulder = trunk.length * u
+    down, forward = np.array([0.0, -1.0]), np.array([1.0, 0.0])
+    elbow = shoulder + upper.length * down
+    points = [
+        (trunk.mass, trunk.com[0] * u),
+        (upper.mass, shoulder + upper.com[0] * down),
+        (fore.mass, elbow + fore.com[0] * forward),
+        (hand.mass + load_mass, elbow + (fore.length + hand.com[0]) * forward),
+    ]
+    weight = sum(m for m, _ in points) * g
+    moment = sum(-m * g * p[0] for m, p in points)  # r x (0, -m g): x-lever, clockwise negative
+    p1, p2 = np.array([-0.05, 0.0]), 0.05 * u + 0.05 * w
+    pull = (p1 - p2) / np.linalg.norm(p1 - p2)
+    arm = p2[0] * pull[1] - p2[1] * pull[0]  # the unit pull's torque about the joint
+    tension = -moment / arm
+    on_trunk = -(np.array([0.0, -weight]) + tension * pull)
+
+    theta = np.array([[a, -np.pi / 2, 0.0, 0.0]])
+    loads = np.array([[[0.0, -load_mass * g]]])
+    so = chain.static_optimization(theta, 0 * theta, 0 * theta, contact_forces=loads, joints=["low_back"],
+                                   max_forces=[20000.0])
+    assert so.status[0] == "optimal"
+    assert so.muscle_forces[0, 0] == pytest.approx(tension, rel=1e-9)
+    res = chain.inverse_dynamics(theta, 0 * theta, 0 * theta, contact_forces=loads, muscle_forces=so.muscle_forces)
+    compression, shear = res.joint_force_in_link_frame()[0, 0]
+    assert compression == pytest.approx(on_trunk @ u, rel=1e-9)
+    assert shear == pytest.approx(on_trunk @ w, rel=1e-9)
+    assert models.anatomical_moments(chain, res.joint_torque)["low back extension"][0] == pytest.approx(-moment, rel=1e-9)
+    assert -moment > 0.0 and compression > 0.0
+
+
+def test_lifting_options_say_what_was_expected() -> None:
+    with pytest.raises(ValueError, match=r"erector_spinae_moment_arm: expected a distance in \(0, 0.5\) m, found 0"):
+        models.lifting(70.0, 1.7, erector_spinae_moment_arm=0)
+    with pytest.raises(ValueError, match="sex 'male' or 'female'"):
+        models.lifting(70.0, 1.7, sex="x")
+    with pytest.raises(ValueError, match="body_mass: expected a mass > 0 kg"):
+        models.lifting(-1.0, 1.7)
+
+
+def test_readme_lifting_numbers_are_the_models() -> None:
+    """The README's worked lifting case is what the model gives (rounded as printed there)."""
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    chain = models.lifting(75.0, 1.75)
+    theta = np.array([[np.pi / 2 - np.radians(60.0), -np.pi / 2, 0.0, 0.0]])
+    loads = np.array([[[0.0, -15.0 * 9.81]]])
+    kw = dict(contact_forces=loads, joints=["low_back"], max_forces=[20000.0])
+    so = chain.static_optimization(theta, 0 * theta, 0 * theta, **kw)
+    classic = chain.static_optimization(theta, 0 * theta, 0 * theta, moment_arms=np.full((1, 4, 1), 0.05), **kw)
+    res = chain.inverse_dynamics(theta, 0 * theta, 0 * theta, contact_forces=loads, muscle_forces=so.muscle_forces)
+    compression, shear = res.joint_force_in_link_frame()[0, 0]
+    text = (f"{res.joint_torque[0, 0]:.0f} N·m of low-back extension, an erector spinae force of\n"
+            f"  {so.muscle_forces[0, 0] / 1000:.1f} kN, {compression / 1000:.1f} kN of compression and "
+            f"{shear / 1000:.1f} kN of shear (with a constant 50 mm moment arm,\n"
+            f"  `moment_arms=`, the muscle force is {classic.muscle_forces[0, 0] / 1000:.1f} kN)")
+    assert text in readme
