@@ -254,6 +254,8 @@ COERCIONS = {
     "None in an object array": (np.array([[None], [1.0]], dtype=object), "Python objects"),
     "None in a list": ([[None], [1.0]], "Python objects"),
     "booleans": (np.array([[True], [False]]), "booleans"),
+    "a bool among the numbers of a list": ([[True], [2.0]], "booleans among the numbers of a list"),
+    "a numpy bool among the numbers of a tuple": (((1.0,), (np.False_,)), "booleans among the numbers of a tuple"),
 }
 
 

@@ -12,7 +12,7 @@ use numpy::{PyArrayDyn, PyReadonlyArrayDyn};
 use pyo3::exceptions::{PyMemoryError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyDict, PyModule};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyModule, PyTuple};
 
 use jointload::error::{fmt_shape, Extent};
 
@@ -59,6 +59,15 @@ pub(crate) fn as_f64_array<'py>(
     let raw = np.call_method1("asarray", (obj,)).map_err(bad)?;
     let dtype = raw.getattr("dtype")?;
     let kind: String = dtype.getattr("kind")?.extract()?;
+    // Booleans among numbers in a list ([True, 2.0]) come out of numpy as floats; only the
+    // list itself still shows them.
+    if matches!(kind.as_str(), "f" | "i" | "u") && holds_bool(obj, &np.getattr("bool_")?, 0)? {
+        return Err(InputError::new_err(format!(
+            "{argument}: expected real numbers (an array-like of floats or integers), found booleans among \
+             the numbers of a {} (True and False would be taken as 1 and 0)",
+            type_name(obj)
+        )));
+    }
     if !matches!(kind.as_str(), "f" | "i" | "u") {
         let what = match kind.as_str() {
             "b" => "booleans",
@@ -87,6 +96,36 @@ pub(crate) fn as_f64_array<'py>(
         return Err(PyRuntimeError::new_err(format!("{argument}: could not make a contiguous float64 copy")));
     }
     Ok(array)
+}
+
+/// Whether a (nested) list or tuple holds a bool (Python's or numpy's) anywhere: the element
+/// walk is only done for sequences, whose conversion by numpy walks them anyway.
+fn holds_bool(obj: &Bound<'_, PyAny>, numpy_bool: &Bound<'_, PyAny>, depth: usize) -> PyResult<bool> {
+    // The common elements first, by their exact type: no isinstance call.
+    if obj.is_exact_instance_of::<PyFloat>() || obj.is_exact_instance_of::<PyInt>() {
+        return Ok(false);
+    }
+    if obj.is_instance_of::<PyBool>() || obj.is_instance(numpy_bool)? {
+        return Ok(true);
+    }
+    // numpy refuses more than 64 dimensions; deeper nesting is no array of numbers.
+    if depth > 64 {
+        return Ok(false);
+    }
+    if let Ok(list) = obj.cast::<PyList>() {
+        for item in list.iter() {
+            if holds_bool(&item, numpy_bool, depth + 1)? {
+                return Ok(true);
+            }
+        }
+    } else if let Ok(tuple) = obj.cast::<PyTuple>() {
+        for item in tuple.iter() {
+            if holds_bool(&item, numpy_bool, depth + 1)? {
+                return Ok(true);
+            }
+        }
+    }
+    Ok(false)
 }
 
 /// C-contiguous and aligned: viewable as a slice.
