@@ -366,3 +366,14 @@ fn a_joint_named_as_the_base_is_rejected() {
     let e = model_error(|s| s.links[0].joint = Some("pelvis".into()));
     assert_eq!(e, Error::DuplicateName { kind: "joints and bodies", name: "pelvis".into(), first: 0, second: 1 });
 }
+
+#[test]
+fn error_kinds_read_as_the_families_the_python_package_names() {
+    // The four kinds as the crate documents them (ModelError, ShapeError, InputError, and an
+    // interrupted computation), in the words a log line shows.
+    let shown: Vec<String> = [ErrorKind::Model, ErrorKind::Shape, ErrorKind::Input, ErrorKind::Interrupted]
+        .iter()
+        .map(|k| k.to_string())
+        .collect();
+    assert_eq!(shown, ["model error", "shape error", "input error", "interrupted"]);
+}
