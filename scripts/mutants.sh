@@ -14,6 +14,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v cargo-mutants >/dev/null || cargo install cargo-mutants --locked
+# Each mutant is an incremental debug rebuild of the crate and a relink of every test binary:
+# without debug info, and with lld when it is installed, that takes about 13 s here instead of
+# 27 s (2-core machine, one function body changed in model.rs).
+export CARGO_PROFILE_DEV_DEBUG=0 CARGO_PROFILE_TEST_DEBUG=0
+if command -v ld.lld >/dev/null; then
+    export RUSTFLAGS="${RUSTFLAGS:-} -C link-arg=-fuse-ld=lld"
+fi
 cargo mutants --package jointload \
     --test-package jointload --test-package jointload-suite \
     --exclude crates/jointload/src/paper.rs \
