@@ -55,6 +55,19 @@ def run(
     return out[0] if len(out) == 1 else out
 
 
+def run_block(*blocks: Any, **kwargs: Any) -> Any:
+    """`run` on one dask task's inputs: each per-sample axis comes as a list of its one block
+    (dask's ``concatenate=False``), unwrapped here without a copy."""
+    arrays = []
+    for block in blocks:
+        while isinstance(block, list):
+            if len(block) != 1:
+                raise ValueError(f"expected one block along each per-sample axis, found {len(block)}")
+            block = block[0]
+        arrays.append(block)
+    return run(*arrays, **kwargs)
+
+
 def take(result: Any, method: str, name: str, kw: Mapping[str, Any] | None) -> Any:
     """One output of a method's result: the result itself when `name` is the method's own
     name (`moment_arms` returns the array), else its attribute `name`, called with `kw` when

@@ -44,8 +44,8 @@ and ``component`` (``"compression"``, ``"shear"``). Each variable's ``attrs`` ho
 
 Dask: an input backed by a dask array is computed chunk by chunk, lazily, wherever dask runs
 (threads, processes, a ``dask.distributed`` cluster): each chunk of samples is one call of
-the batched method (``xarray.apply_ufunc(..., dask="parallelized")``; chunks along the batch
-dimensions only: the per-sample dimensions are made one chunk). A numpy-backed input is one
+the batched method (one dask task per chunk, each handed its input blocks without a copy;
+chunks along the batch dimensions only: the per-sample dimensions are made one chunk). A numpy-backed input is one
 call. Options and shapes are checked when the function is called (on an empty batch), not
 when the graph is computed.
 
@@ -63,6 +63,7 @@ xarray is an optional dependency: ``pip install 'jointload[xarray]'`` (and
 from __future__ import annotations
 
 from dataclasses import dataclass
+from operator import getitem
 from typing import Any, Iterable, Literal, Mapping, Sequence, Union
 
 import numpy as np
@@ -261,7 +262,7 @@ def _apply(
         d: s for o, a in zip(outputs, probed) for d, s in zip(o.dims, a.shape[a.ndim - len(o.dims) :]) if d not in input_dims
     }
     result = xr.apply_ufunc(
-        _blocks.run,
+        _run_or_schedule,
         *(arrays[n] for n in names),
         input_core_dims=[list(INPUT_DIMS[n]) for n in names],
         output_core_dims=[list(o.dims) for o in outputs],
@@ -272,10 +273,9 @@ def _apply(
             core_ndims=tuple(len(INPUT_DIMS[n]) for n in names),
             options=dict(options),
             fetch=fetch,
+            probed=tuple(probed),
         ),
-        dask="parallelized",
-        output_dtypes=[a.dtype for a in probed],
-        dask_gufunc_kwargs={"output_sizes": sizes},
+        dask="allowed",
         keep_attrs=False,
     )
     results = result if isinstance(result, tuple) else (result,)
@@ -299,6 +299,61 @@ def _apply(
         }
     )
     return ds
+
+
+def _run_or_schedule(*arrays: Any, probed: Sequence[np.ndarray], core_ndims: Sequence[int], **kwargs: Any) -> Any:
+    """What `xarray.apply_ufunc` calls with the inputs' data, per-sample axes last: on numpy
+    arrays, the batched method once; on dask arrays, a graph of one task per chunk of the batch
+    axes (see `_schedule`)."""
+    if not any(hasattr(a, "dask") for a in arrays):
+        return _blocks.run(*arrays, core_ndims=core_ndims, **kwargs)
+    return _schedule(arrays, probed, core_ndims, kwargs)
+
+
+def _schedule(arrays: Sequence[Any], probed: Sequence[np.ndarray], core_ndims: Sequence[int], kwargs: Mapping[str, Any]) -> Any:
+    """One `_blocks.run_block` task per chunk of the batch axes, and one array per output.
+
+    This is what `dask.array.apply_gufunc` builds, less one copy: apply_gufunc hands each task
+    its inputs through `concatenate3`, which copies every block of an input even when its
+    per-sample axes are one chunk (they are here), and the copy, a fresh allocation of every
+    input per chunk, cost as much as the computation itself (10^6-sample chunks of a 3-link
+    chain: about 0.17 s per chunk instead of 0.085 s, measured on the 2-worker benchmark).
+    Here the blocks reach the task as they are (``concatenate=False``; a per-sample axis comes
+    as a list of its one block, which `run_block` unwraps). Batch axes broadcast as numpy's
+    do: xarray leaves out leading ones an input lacks and gives missing inner ones size 1.
+    """
+    import dask.array as da
+    from dask.highlevelgraph import HighLevelGraph
+
+    arrays = [da.asarray(a) for a in arrays]
+    n_loop = max(a.ndim - k for a, k in zip(arrays, core_ndims))
+    loop = tuple(f"b{i}" for i in range(n_loop))
+    arginds: list[Any] = []
+    for j, (a, k) in enumerate(zip(arrays, core_ndims)):
+        arginds += [a, loop[n_loop - (a.ndim - k) :] + tuple(f"c{j}_{m}" for m in range(k))]
+    metas = tuple(np.empty((0,) * n_loop, dtype=p.dtype) for p in probed)
+    tmp = da.blockwise(
+        _blocks.run_block, loop, *arginds, concatenate=False, meta=metas if len(metas) > 1 else metas[0],
+        core_ndims=core_ndims, **kwargs,
+    )
+    keys = [k for k in _flat_keys(tmp.__dask_keys__())]
+    leaves = []
+    for i, p in enumerate(probed):
+        core = p.shape[1:]
+        name = f"{tmp.name}-{i}"
+        layer = {(name,) + key[1:] + (0,) * len(core): ((getitem, key, i) if len(probed) > 1 else key) for key in keys}
+        graph = HighLevelGraph.from_collections(name, layer, dependencies=[tmp])
+        leaves.append(da.Array(graph, name, chunks=tmp.chunks + tuple((c,) for c in core), meta=np.empty((0,) * (n_loop + len(core)), dtype=p.dtype)))
+    return tuple(leaves) if len(leaves) > 1 else leaves[0]
+
+
+def _flat_keys(keys: Any) -> Iterable[Any]:
+    """The keys of a dask array's nested key lists, in order."""
+    if isinstance(keys, list):
+        for k in keys:
+            yield from _flat_keys(k)
+    else:
+        yield keys
 
 
 def _prepare(chain: Chain, given: Mapping[str, Any]) -> dict[str, xr.DataArray]:

@@ -286,6 +286,57 @@ def test_dask_chunks_on_the_threaded_scheduler_equal_one_numpy_call() -> None:
     assert jx.inverse_dynamics(chain, **lazy, threads=2).attrs["threads"] == 2
 
 
+def test_dask_chunks_broadcast_batch_dimensions_by_name() -> None:
+    """Two batch dimensions chunked along both, an input lacking the leading one (contact
+    points shared by every trial), one lacking the inner one (a base acceleration per trial),
+    and theta's dimensions in another order: the same numbers as the numpy-backed call with
+    those inputs broadcast by hand."""
+    chain = named_leg()
+    x = leg_inputs(np.random.default_rng(5), (5, 41))
+    given = labelled(x)
+    given["theta"] = given["theta"].transpose("link", "time", "trial")
+    given["contact_points"] = given["contact_points"].isel(trial=0, drop=True)
+    given["base_acceleration"] = given["base_acceleration"].isel(time=0, drop=True)
+    lazy = {k: v.chunk({d: c for d, c in (("trial", 2), ("time", 16)) if d in v.dims}) for k, v in given.items()}
+    ds = jx.inverse_dynamics(chain, **lazy, contributions=True)
+    assert ds.joint_torque.chunks is not None
+    with dask.config.set(scheduler="threads"):
+        computed = ds.compute()
+    x["contact_points"] = np.broadcast_to(x["contact_points"][0], x["contact_points"].shape)
+    x["base_acceleration"] = np.broadcast_to(x["base_acceleration"][:, :1], x["base_acceleration"].shape)
+    ref = chain.inverse_dynamics(**x, contributions=True)
+    for name in jl.OUTPUTS + jl.CONTRIBUTION_OUTPUTS:
+        assert same(computed[name].transpose(*BATCH, ...).values, getattr(ref, name)), name
+
+
+def test_dask_tasks_get_their_input_blocks_without_a_copy(monkeypatch) -> None:
+    """Each task computes on the input's own block (a view of the array dask was given), not a
+    copy of it: dask.array.apply_gufunc copies every block (concatenate3), which cost as much
+    as the computation on large chunks."""
+    from jointload import _blocks
+
+    chain = named_leg()
+    x = leg_inputs(np.random.default_rng(3), (600,))
+    seen: list[bool] = []
+    real = _blocks.run
+
+    def spy(*arrays, **kw):
+        seen.append(np.shares_memory(arrays[0], x["theta"]))
+        return real(*arrays, **kw)
+
+    monkeypatch.setattr(_blocks, "run", spy)
+    # A dask array whose three blocks are views of x["theta"] (the graph holds the views).
+    name = "theta-views"
+    blocks = {(name, i, 0): x["theta"][200 * i : 200 * (i + 1)] for i in range(3)}
+    theta = xr.DataArray(da.Array(blocks, name, chunks=((200,) * 3, (3,)), dtype=np.float64), dims=("time", "link"))
+    rest = {k: xr.DataArray(v, dims=("time",) + DIMS[k]).chunk(time=200) for k, v in x.items() if k != "theta"}
+    ds = jx.inverse_dynamics(chain, theta, **rest)
+    with dask.config.set(scheduler="sync"):
+        computed = ds.compute()
+    assert seen == [True, True, True]
+    assert same(computed.joint_torque.values, chain.inverse_dynamics(**x).joint_torque)
+
+
 def test_dask_chunks_on_a_process_cluster_equal_one_numpy_call(cluster) -> None:
     chain = named_leg()
     x, lazy = chunked_inputs(n=1201, chunk=250)
