@@ -1,6 +1,5 @@
-"""One block of samples through a chain's batched method: the function `jointload.xarray`
-hands to `xarray.apply_ufunc`, called once for a numpy-backed input and once per chunk for a
-dask-backed one.
+"""One block of samples through a chain's batched method: what `jointload.xarray` calls once
+for numpy-backed inputs (`run`) and what each dask task calls on its chunk (`run_block`).
 
 It imports nothing but numpy, so that a dask worker that runs it needs only jointload (and
 dask) installed, not xarray.

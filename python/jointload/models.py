@@ -323,8 +323,11 @@ def lifting(
       hip centre at the model's size (scaled with the thigh, as :func:`lower_limb` scales the
       pelvis), taken as the boundary between Winter's abdomen (T12-L1 to L4-L5) and pelvis
       (L4-L5 to the greater trochanter) segments. Ergonomic limits are quoted at L5/S1, the next
-      disc down: at this joint the moment of the load and the upper body differs from the one at
-      L5/S1 by their weight times the small horizontal offset between the two levels.
+      disc down: the moment there differs from this joint's by the upper body's and the load's
+      weight times the horizontal offset between the two levels (about 30 mm at 60 deg of trunk
+      flexion, some 10 % of the moment), and the L5/S1 disc is inclined differently, so its
+      shear is not this joint's. All trunk flexion is taken at this one joint, over a pelvis
+      that stays upright.
     * Trunk: Winter (2009, Table 4.1) "trunk + head + neck" (greater trochanter to glenohumeral
       joint: 0.578 of body mass, centre of mass 0.66 of the length from the trochanter, radius
       of gyration 0.503) less the "pelvis" row below the low back (0.142 of body mass, centre of
@@ -339,18 +342,24 @@ def lifting(
       (default 50 mm, the single-equivalent-muscle moment arm of the classic static lifting
       models, e.g. Chaffin, Andersson and Martin, Occupational Biomechanics) behind the low back
       on the pelvis to a point as far behind and above it on the trunk: upright, its moment arm
-      is exactly that and its pull is parallel to the trunk. With flexion the moment arm falls
-      (``LIFTING_ERECTOR_SPINAE_MOMENT_ARMS``: 50, 45, 35, 22 mm at 0, 30, 60, 90 deg), as
-      imaging finds it does (Jorgensen et al. 2002, Proc. HFES 46:1061); its pull, anchored on
-      the pelvis, turns less than the trunk (5, 15, 27 deg off the trunk's axis at 30, 60, 90
-      deg), so it adds anterior shear that the classic models, whose extensor pulls along the
-      trunk, leave out. Give the moment arms of your choice with
-      ``static_optimization(..., moment_arms=)``. No trunk flexors: a flexion moment at the low
+      is exactly that and its pull is parallel to the trunk. Its line is anchored on the pelvis,
+      so with flexion the moment arm falls (``LIFTING_ERECTOR_SPINAE_MOMENT_ARMS``: 50, 45, 35,
+      22 mm at 0, 30, 60, 90 deg). Imaging finds the erector spinae's moment arm at L5/S1
+      falling with flexion too (Jorgensen et al. 2002, Proc. HFES 46:1061), but by less than
+      this line's: give the moment arms of your choice with
+      ``static_optimization(..., moment_arms=)`` (a constant 50 mm is the classic models').
+      The pull also turns less than the trunk (5, 15, 27 deg off its axis at 30, 60, 90 deg),
+      so it pulls the trunk forward along its y axis and adds to the anterior shear (at 60 deg,
+      about three times what the weights add). That is this geometry's doing: the lumbar
+      extensors' own fibres pull the vertebrae backward in an upright posture and lose that
+      with flexion (McGill, Hughson and Parks 2000, Clin. Biomech. 15:777), and the classic
+      models' extensor pulls along the trunk, adding no shear. Read the shear with that in
+      mind. No trunk flexors: a flexion moment at the low
       back needs a reserve. ``erector_spinae_max_force``: F_max (N), none by default, as the
       published estimates of the back extensors' strength differ several-fold with the muscle
       stress assumed; give ``max_forces=`` to :meth:`jointload.Chain.static_optimization`
-      otherwise. With one extensor its force is the low-back moment over the moment arm
-      whatever F_max is.
+      otherwise. With one extensor its force is the low-back moment over the moment arm, as
+      long as F_max is at least that (a smaller F_max makes the sample infeasible).
     * A ``load`` contact in the hands, at the hand's centre of mass: give the load's weight (and
       inertia) with ``contact_forces=``.
 
@@ -358,7 +367,9 @@ def lifting(
     pelvis's force on the trunk in the trunk's frame: compression along the trunk toward its
     body, shear along the trunk's y axis (posterior): positive shear holds the trunk back
     against sliding forward (the ergonomic "anterior shear"). Compare the compression with
-    ``NIOSH_COMPRESSION_ACTION_LIMIT`` (3400 N)."""
+    ``NIOSH_COMPRESSION_ACTION_LIMIT`` (3400 N). :func:`anatomical_moments` names the low back,
+    shoulder and elbow; the wrist's torque has no anatomical name there (read it as
+    counter-clockwise positive)."""
     an.rows("de_leva", sex)  # checks sex
     if not (isinstance(erector_spinae_moment_arm, (int, float)) and 0.0 < erector_spinae_moment_arm < 0.5):
         raise ValueError(

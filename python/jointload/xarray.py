@@ -257,10 +257,6 @@ def _apply(
     fetch = tuple((o.name, o.call) for o in outputs)
     # The outputs' dtypes and per-sample sizes, from the check call on an empty batch.
     probed = [_blocks.take(probe, method, o.name, o.call) for o in outputs]
-    input_dims = {d for n in names for d in INPUT_DIMS[n]}
-    sizes = {
-        d: s for o, a in zip(outputs, probed) for d, s in zip(o.dims, a.shape[a.ndim - len(o.dims) :]) if d not in input_dims
-    }
     result = xr.apply_ufunc(
         _run_or_schedule,
         *(arrays[n] for n in names),

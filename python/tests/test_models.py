@@ -299,10 +299,16 @@ def test_lifting_low_back_compression_and_shear_by_hand(flexion_deg: float) -> N
                                    max_forces=[20000.0])
     assert so.status[0] == "optimal"
     assert so.muscle_forces[0, 0] == pytest.approx(tension, rel=1e-9)
-    res = chain.inverse_dynamics(theta, 0 * theta, 0 * theta, contact_forces=loads, muscle_forces=so.muscle_forces)
+    res = chain.inverse_dynamics(theta, 0 * theta, 0 * theta, contact_forces=loads, muscle_forces=so.muscle_forces,
+                                 contributions=True)
     compression, shear = res.joint_force_in_link_frame()[0, 0]
     assert compression == pytest.approx(on_trunk @ u, rel=1e-9)
     assert shear == pytest.approx(on_trunk @ w, rel=1e-9)
+    # The muscle's own part: the joint holds the trunk against its pull, -T pull; the pull turns
+    # less than the trunk, so along the trunk's y axis it adds (positive, anterior) shear.
+    muscle = res.joint_force_contributions_in_link_frame()[0, 0, res.sources.index("muscle:erector_spinae")]
+    assert muscle == pytest.approx([-tension * pull @ u, -tension * pull @ w], rel=1e-9)
+    assert muscle[1] > 0.0
     assert models.anatomical_moments(chain, res.joint_torque)["low back extension"][0] == pytest.approx(-moment, rel=1e-9)
     assert -moment > 0.0 and compression > 0.0
 

@@ -256,6 +256,7 @@ COERCIONS = {
     "booleans": (np.array([[True], [False]]), "booleans"),
     "a bool among the numbers of a list": ([[True], [2.0]], "booleans among the numbers of a list"),
     "a numpy bool among the numbers of a tuple": (((1.0,), (np.False_,)), "booleans among the numbers of a tuple"),
+    "a bool array among the arrays of a list": ([np.array([True]), np.array([2.0])], "booleans among the numbers of a list"),
 }
 
 

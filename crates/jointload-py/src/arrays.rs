@@ -108,6 +108,10 @@ fn holds_bool(obj: &Bound<'_, PyAny>, numpy_bool: &Bound<'_, PyAny>, depth: usiz
     if obj.is_instance_of::<PyBool>() || obj.is_instance(numpy_bool)? {
         return Ok(true);
     }
+    // A numpy array inside the list: its dtype says (a bool array among float ones).
+    if let Ok(array) = obj.cast::<numpy::PyUntypedArray>() {
+        return Ok(array.dtype().is_equiv_to(&numpy::dtype::<bool>(obj.py())));
+    }
     // numpy refuses more than 64 dimensions; deeper nesting is no array of numbers.
     if depth > 64 {
         return Ok(false);
