@@ -1,5 +1,7 @@
 # Hand-kept stub of the native module `jointload._jointload` (crates/jointload-py).
 # Checked against the built module by `python -m mypy.stubtest jointload._jointload`.
+# An option given as None means its default (as the signatures' defaults show), so that a
+# caller can pass its own optional arguments through.
 from typing import Any, Iterable, Literal, Mapping, SupportsFloat, SupportsIndex, final
 
 import numpy as np
@@ -148,7 +150,7 @@ class Chain:
         base: Base | None = None,
         muscles: Iterable[Muscle] = (),
         contacts: Iterable[Contact] = (),
-        gravity: _Point = (0.0, -9.81),
+        gravity: _Point | None = (0.0, -9.81),
         metadata: Mapping[str, str] | None = None,
     ) -> Chain: ...
     @property
@@ -192,11 +194,11 @@ class Chain:
         muscle_forces: ArrayLike | None = None,
         contact_forces: ArrayLike | None = None,
         contact_points: ArrayLike | None = None,
-        contact_point_frame: Literal["link", "world"] = "link",
+        contact_point_frame: Literal["link", "world"] | None = "link",
         contact_moments: ArrayLike | None = None,
         base_acceleration: ArrayLike | None = None,
-        formulation: Literal["distal", "proximal"] = "distal",
-        contributions: bool = False,
+        formulation: Literal["distal", "proximal"] | None = "distal",
+        contributions: bool | None = False,
         joints: int | str | Iterable[int | str] | None = None,
         outputs: _Output | Iterable[_Output] | None = None,
         out: Mapping[_Output, NDArray[np.float64]] | None = None,
@@ -205,7 +207,7 @@ class Chain:
     def mass_matrix(
         self,
         theta: ArrayLike,
-        coordinates: Literal["absolute", "relative"] = "absolute",
+        coordinates: Literal["absolute", "relative"] | None = "absolute",
         *,
         threads: int | None = None,
     ) -> _Array: ...
@@ -219,7 +221,7 @@ class Chain:
         muscle_forces: ArrayLike | None = None,
         contact_forces: ArrayLike | None = None,
         contact_points: ArrayLike | None = None,
-        contact_point_frame: Literal["link", "world"] = "link",
+        contact_point_frame: Literal["link", "world"] | None = "link",
         contact_moments: ArrayLike | None = None,
         base_acceleration: ArrayLike | None = None,
         threads: int | None = None,
@@ -233,7 +235,7 @@ class Chain:
         muscle_forces: ArrayLike | None = None,
         contact_forces: ArrayLike | None = None,
         contact_points: ArrayLike | None = None,
-        contact_point_frame: Literal["link", "world"] = "link",
+        contact_point_frame: Literal["link", "world"] | None = "link",
         contact_moments: ArrayLike | None = None,
         base_acceleration: ArrayLike | None = None,
         constraints: str | Iterable[str] | None = None,
@@ -248,11 +250,11 @@ class Chain:
         *,
         contact_forces: ArrayLike | None = None,
         contact_points: ArrayLike | None = None,
-        contact_point_frame: Literal["link", "world"] = "link",
+        contact_point_frame: Literal["link", "world"] | None = "link",
         contact_moments: ArrayLike | None = None,
         base_acceleration: ArrayLike | None = None,
         max_forces: ArrayLike | None = None,
-        exponent: float = 2.0,
+        exponent: float | None = 2.0,
         weights: ArrayLike | None = None,
         reserves: ArrayLike | None = None,
         moment_arms: ArrayLike | None = None,
@@ -313,12 +315,12 @@ class InverseDynamics:
     def joint_names(self) -> tuple[str, ...]: ...
     def joint_force_in_link_frame(
         self,
-        on: Literal["distal", "proximal"] = "distal",
+        on: Literal["distal", "proximal"] | None = "distal",
         frame_angle: ArrayLike | None = None,
     ) -> _Array: ...
     def joint_force_contributions_in_link_frame(
         self,
-        on: Literal["distal", "proximal"] = "distal",
+        on: Literal["distal", "proximal"] | None = "distal",
         frame_angle: ArrayLike | None = None,
     ) -> _Array: ...
     # A pandas.DataFrame when pandas is installed, else a numpy structured array.
@@ -374,12 +376,12 @@ class Induced:
     def joint_names(self) -> tuple[str, ...]: ...
     def joint_force_in_link_frame(
         self,
-        on: Literal["distal", "proximal"] = "distal",
+        on: Literal["distal", "proximal"] | None = "distal",
         frame_angle: ArrayLike | None = None,
     ) -> _Array: ...
     def joint_force_contributions_in_link_frame(
         self,
-        on: Literal["distal", "proximal"] = "distal",
+        on: Literal["distal", "proximal"] | None = "distal",
         frame_angle: ArrayLike | None = None,
     ) -> _Array: ...
     # A pandas.DataFrame when pandas is installed, else a numpy structured array.

@@ -745,3 +745,26 @@ def test_stub_matches_the_native_module() -> None:
         [sys.executable, "-m", "mypy.stubtest", "jointload._jointload"], capture_output=True, text=True, timeout=300
     )
     assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_stub_lets_callers_pass_none_for_an_option(tmp_path) -> None:
+    """None means an option's default at run time (checked here too), so a caller forwarding its
+    own optional arguments type-checks against the stub."""
+    code = '''
+import numpy as np
+import jointload as jl
+
+chain = jl.Chain(links=[jl.Link("a", 0.3, 1.0, (0.1, 0.0), 0.01)], gravity=None)
+z = np.zeros((2, 1))
+res = chain.inverse_dynamics(z, z, z, formulation=None, contributions=None, contact_point_frame=None)
+res.joint_force_in_link_frame(on=None)
+chain.mass_matrix(z, coordinates=None)
+chain.forward_dynamics(z, z, z, contact_point_frame=None)
+'''
+    script = tmp_path / "forwarding.py"
+    script.write_text(code)
+    exec(compile(code, str(script), "exec"), {})
+    out = subprocess.run(
+        [sys.executable, "-m", "mypy", "--no-incremental", str(script)], capture_output=True, text=True, timeout=300
+    )
+    assert out.returncode == 0, out.stdout + out.stderr
