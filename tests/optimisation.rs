@@ -424,6 +424,11 @@ fn other_exponents_rarely_stop_at_the_iteration_limit() {
 /// sample starts from the previous one's active set, and every sample must still be the
 /// enumerated optimum, including those where the set changes (where a prediction accepted on
 /// a loose test would be off by the overshoot).
+/// A smooth trajectory whose active sets change (bounds reached and left), with the bounds of
+/// the model or given per sample (scaled smoothly, as force-length-velocity scaling would):
+/// every sample's forces, activations, reserve torques and cost are the exhaustive
+/// enumeration's. Most samples here are settled by the previous sample's active set, four at
+/// a time, so this checks that path against an independent solver at every sample.
 #[test]
 fn trajectory_through_changing_active_sets_is_optimal_everywhere() {
     let chain = Chain::new(ChainSpec {
@@ -441,48 +446,71 @@ fn trajectory_through_changing_active_sets_is_optimal_everywhere() {
     .unwrap();
     let (big_n, n, m) = (3000, 2, 5);
     let (mut th, mut thd, mut thdd) = (vec![], vec![], vec![]);
+    let w = 2.0 * std::f64::consts::PI;
     for s in 0..big_n {
         let t = s as f64 / big_n as f64;
-        let w = 2.0 * std::f64::consts::PI;
         // A swing large and fast enough to saturate the weaker muscles at times.
         th.extend([-1.2 + 1.1 * (w * t).sin(), 0.9 * (2.0 * w * t + 0.5).sin()]);
         thd.extend([1.1 * w * (w * t).cos(), 1.8 * w * (2.0 * w * t + 0.5).cos()]);
         thdd.extend([-1.1 * w * w * (w * t).sin(), -3.6 * w * w * (2.0 * w * t + 0.5).sin()]);
     }
     let reserves = [30.0, 30.0];
-    let settings = Settings { reserves: Some(&reserves), parallelism: seq(), ..Default::default() };
-    let so = static_optimization(&chain, &Inputs::new(&th, &thd, &thdd), &settings).unwrap();
+    let model_max = [1500.0, 1200.0, 900.0, 1100.0, 400.0];
+    let scaled: Vec<f64> = (0..big_n * m)
+        .map(|e| model_max[e % m] * (0.75 + 0.25 * (3.0 * w * (e / m) as f64 / big_n as f64 + (e % m) as f64).sin()))
+        .collect();
     let arms = moment_arms(&chain, &th, seq()).unwrap();
-    let fmax = [1500.0, 1200.0, 900.0, 1100.0, 400.0];
-    let mut changes = 0;
-    let mut last: Option<Vec<u8>> = None;
-    for s in 0..big_n {
-        let a = DMatrix::from_fn(n, m + n, |r, c| {
-            if c < m {
-                arms[(s * n + r) * m + c]
-            } else if c - m == r {
-                1.0
-            } else {
-                0.0
+    for per_sample in [false, true] {
+        let max_forces = if per_sample { MaxForces::PerSample(&scaled) } else { MaxForces::Model };
+        let settings = Settings { reserves: Some(&reserves), max_forces, parallelism: seq(), ..Default::default() };
+        let so = static_optimization(&chain, &Inputs::new(&th, &thd, &thdd), &settings).unwrap();
+        let mut changes = 0;
+        let mut predicted = 0;
+        let mut last: Option<Vec<u8>> = None;
+        for s in 0..big_n {
+            let fmax: Vec<f64> = if per_sample { scaled[s * m..(s + 1) * m].to_vec() } else { model_max.to_vec() };
+            let a = DMatrix::from_fn(n, m + n, |r, c| {
+                if c < m {
+                    arms[(s * n + r) * m + c]
+                } else if c - m == r {
+                    1.0
+                } else {
+                    0.0
+                }
+            });
+            let b = DVector::from_iterator(n, (0..n).map(|k| so.joint_torque[s * n + k]));
+            let h: Vec<f64> =
+                (0..m + n).map(|i| if i < m { 2.0 / (fmax[i] * fmax[i]) } else { 2.0 / (30.0 * 30.0) }).collect();
+            let upper: Vec<f64> = (0..m + n).map(|i| if i < m { fmax[i] } else { f64::INFINITY }).collect();
+            let x = enumerate(&Plain { a, b, h: h.clone(), upper, muscles: m }).expect("feasible with reserves");
+            assert_eq!(so.status[s], 0.0, "sample {s}");
+            for i in 0..m {
+                let got = so.muscle_forces[s * m + i];
+                assert!((got - x[i]).abs() <= 1e-8 * fmax[i], "sample {s}, F_{i} = {got} vs {}", x[i]);
+                let act = so.activation[s * m + i];
+                assert!((act - x[i] / fmax[i]).abs() <= 1e-8, "sample {s}, a_{i} = {act} vs {}", x[i] / fmax[i]);
             }
-        });
-        let b = DVector::from_iterator(n, (0..n).map(|k| so.joint_torque[s * n + k]));
-        let h: Vec<f64> =
-            (0..m + n).map(|i| if i < m { 2.0 / (fmax[i] * fmax[i]) } else { 2.0 / (30.0 * 30.0) }).collect();
-        let upper: Vec<f64> = (0..m + n).map(|i| if i < m { fmax[i] } else { f64::INFINITY }).collect();
-        let x = enumerate(&Plain { a, b, h, upper, muscles: m }).expect("feasible with reserves");
-        assert_eq!(so.status[s], 0.0, "sample {s}");
-        for i in 0..m {
-            let got = so.muscle_forces[s * m + i];
-            assert!((got - x[i]).abs() <= 1e-8 * fmax[i], "sample {s}, F_{i} = {got} vs {}", x[i]);
+            for k in 0..n {
+                let got = so.reserve_torque[s * n + k];
+                assert!((got - x[m + k]).abs() <= 1e-8 * 30.0, "sample {s}, r_{k} = {got} vs {}", x[m + k]);
+            }
+            let cost: f64 = (0..m + n).map(|i| 0.5 * h[i] * x[i] * x[i]).sum();
+            assert!(
+                (so.objective[s] - cost).abs() <= 1e-9 * cost.max(1e-12),
+                "sample {s}: {} vs {cost}",
+                so.objective[s]
+            );
+            predicted += usize::from(so.iterations[s] == 1.0);
+            let set: Vec<u8> =
+                (0..m).map(|i| u8::from(x[i] > 1e-9 * fmax[i]) + u8::from(x[i] >= fmax[i] * (1.0 - 1e-12))).collect();
+            changes += usize::from(last.as_ref().is_some_and(|l| *l != set));
+            last = Some(set);
         }
-        let set: Vec<u8> =
-            (0..m).map(|i| u8::from(x[i] > 1e-9 * fmax[i]) + u8::from(x[i] >= fmax[i] * (1.0 - 1e-12))).collect();
-        changes += usize::from(last.as_ref().is_some_and(|l| *l != set));
-        last = Some(set);
+        // The motion must cross bounds for the test to test the crossing, and most samples
+        // must be settled by the prediction for it to test that.
+        assert!(changes >= 6, "the active set changed only {changes} times");
+        assert!(predicted >= big_n * 9 / 10, "{predicted} of {big_n} samples predicted");
     }
-    // The motion must cross bounds for the test to test the crossing.
-    assert!(changes >= 6, "the active set changed only {changes} times");
 }
 
 /// One joint, no bound active, p = 2: F_m = τ r_m F_max,m² / Σ_j r_j² F_max,j² (stationarity

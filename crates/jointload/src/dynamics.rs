@@ -218,7 +218,10 @@ impl BlockKernel for MomentArmsKernel<'_> {
         let err = muscles::lines_of_action(ws, ch, s0, valid);
         if let Some(b) = out.get_mut(Output::MomentArms) {
             let ws = &*ws;
-            L::store_rows(b, o0, valid, n * m, 0, n * m, |i| muscles::moment_arm(ws, ch, i / m + 1, i % m));
+            // Joint by joint: no integer division per value.
+            for k in 1..=n {
+                L::store_rows(b, o0, valid, n * m, (k - 1) * m, m, |i| muscles::moment_arm(ws, ch, k, i));
+            }
         }
         err
     }

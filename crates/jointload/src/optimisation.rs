@@ -36,9 +36,22 @@
 //! meets the equalities (which proves it optimal, as x(λ) minimises the Lagrangian for every
 //! λ); otherwise the Newton loop runs from the previous sample's multipliers. On the
 //! benchmark's smooth trajectories 97–99 % of samples are settled by the prediction. The row
-//! loops are specialised for J ≤ 9 (the compiler unrolls them). Counted with callgrind, the
-//! 3-joint × 9-muscle problem with reserves went from about 6,600 to 4,600 instructions per
-//! sample (inverse dynamics and moment arms, about 1,400 of them, included).
+//! loops are specialised for J ≤ 9 (the compiler unrolls them).
+//!
+//! For p = 2 the prediction runs on four samples at once, one SIMD lane each (the project's
+//! [`F`] lanes, compiled for AVX2 when the CPU has it): the four samples after a solved one
+//! all try its active set, with the same operations in the same order as the one-sample
+//! prediction, and each lane is accepted or refused by the same check. A refused lane (the
+//! active set changed, a non-finite input, a failed factorisation) is solved on its own, from
+//! the sample before it, in order, so every sample still starts from its predecessor. The
+//! optimum is unique, so which path settles a sample changes its estimate by rounding only.
+//! Groups start at each chunk's first sample, so the results do not depend on the thread
+//! count. Counted with callgrind on the benchmark's 3-joint × 9-muscle chain with
+//! reserves, a sample took about 6,600 instructions with the first Newton solver, 4,470 with
+//! the one-sample prediction and 2,240 with the four-sample one (inverse dynamics 330, the
+//! moment arms 760, the prediction 650, writing the outputs 240, the samples solved on their
+//! own about 150 spread over all); timed on one core it went from about 490 to about 300 ns
+//! (AMD EPYC, 2 cores, same run).
 //!
 //! p = 1 (the sum of activations: a linear programme without reserves) has no curvature to
 //! follow. It is solved by the proximal point method ([`solve_linear`]): each step is the
@@ -73,6 +86,7 @@ use crate::dynamics::moment_arms_into;
 use crate::error::{Error, Extent, Result};
 use crate::inputs::{Inputs, Options, Parallelism};
 use crate::inverse_dynamics::inverse_dynamics_into;
+use crate::lanes::{Isa, Lane, F, LANES};
 use crate::model::Chain;
 use crate::outputs::{Buffers, Dims, Output, STATIC_OPTIMIZATION};
 
@@ -350,6 +364,19 @@ pub struct Work {
 }
 
 impl Work {
+    /// Sized for J rows and V variables (kept values stay).
+    fn size(&mut self, j: usize, v: usize) {
+        if self.x.len() != v || self.g.len() != j {
+            for buf in [&mut self.s, &mut self.x, &mut self.d, &mut self.free] {
+                buf.resize(v, 0.0);
+            }
+            for buf in [&mut self.g, &mut self.step, &mut self.trial, &mut self.pre, &mut self.gt] {
+                buf.resize(j, 0.0);
+            }
+            self.k.resize(j * j, 0.0);
+        }
+    }
+
     /// Forget the previous sample's optimum: the next solve starts from its multipliers only.
     pub fn forget(&mut self) {
         self.known = false;
@@ -429,7 +456,12 @@ impl Qp {
     /// Variable i's term of the objective at x: w (x / F_max)^p or (x / ρ)².
     #[inline]
     pub fn cost(&self, i: usize, x: f64) -> f64 {
-        let scale = self.scale[i];
+        self.cost_at(i, x, self.scale[i])
+    }
+
+    /// [`Qp::cost`] with variable i's scale (F_max or ρ) given.
+    #[inline]
+    fn cost_at(&self, i: usize, x: f64, scale: f64) -> f64 {
         if i >= self.muscles {
             let r = x / scale;
             return r * r;
@@ -757,15 +789,7 @@ pub fn solve(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> (Status, usize) {
 
 fn solve_rows<const J: usize>(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> (Status, usize) {
     let (j, v) = (dim::<J>(qp.rows), qp.vars);
-    if w.x.len() != v || w.g.len() != j {
-        for buf in [&mut w.s, &mut w.x, &mut w.d, &mut w.free] {
-            buf.resize(v, 0.0);
-        }
-        for buf in [&mut w.g, &mut w.step, &mut w.trial, &mut w.pre, &mut w.gt] {
-            buf.resize(j, 0.0);
-        }
-        w.k.resize(j * j, 0.0);
-    }
+    w.size(j, v);
     if qp.quadratic && std::mem::take(&mut w.known) && predict::<J>(qp, lambda, w) {
         w.known = true;
         return (Status::Optimal, 1);
@@ -1187,6 +1211,355 @@ fn cholesky_solve<const J: usize>(a: &[f64], n: usize, b: &mut [f64]) {
     }
 }
 
+/// The active set of the solution in `w` as [`predict`] reads it, per variable: 0 at the
+/// lower bound, 1 free (every reserve is), 2 at the upper bound.
+fn active_set(qp: &Qp, w: &Work, state: &mut Vec<u8>) {
+    state.clear();
+    state.extend((0..qp.vars).map(|i| {
+        if i >= qp.muscles || w.d[i] != 0.0 {
+            1
+        } else if w.x[i] > 0.0 {
+            2
+        } else {
+            0
+        }
+    }));
+}
+
+/// The working arrays of [`predict_lanes`]: one lane per sample of a group of [`LANES`].
+#[derive(Default)]
+struct LaneWork {
+    /// J × M coefficients, row by row (the reserves' columns are unit vectors).
+    at: Vec<F>,
+    /// The n joint torques.
+    tau: Vec<F>,
+    /// J right-hand sides.
+    b: Vec<F>,
+    /// Per variable: F_max (a muscle's, per sample when the bounds are), ρ (a reserve's).
+    scale: Vec<F>,
+    /// Per variable: the curvature of [`Qp::curvatures`].
+    curv: Vec<F>,
+    /// Per muscle: the largest |coefficient| of its column.
+    colmax: Vec<F>,
+    /// J × J: the active set's matrix, then its Cholesky factor.
+    k: Vec<F>,
+    /// J multipliers.
+    lambda: Vec<F>,
+    /// Per variable: x(λ) and its derivative (as [`Qp::primal`] leaves them in `Work`).
+    x: Vec<F>,
+    d: Vec<F>,
+    /// J residuals.
+    gt: Vec<F>,
+    /// The active set of the sample before the group ([`active_set`]).
+    state: Vec<u8>,
+    /// One lane's variables and scales, for [`write_sample`].
+    xs: Vec<f64>,
+    ss: Vec<f64>,
+}
+
+impl LaneWork {
+    /// Sized for `qp` and n links, with its scales and curvatures (those of the muscles are set per group
+    /// when the bounds are given per sample).
+    fn new(qp: &Qp, n: usize) -> LaneWork {
+        let (j, v, m) = (qp.rows, qp.vars, qp.muscles);
+        LaneWork {
+            at: vec![F::zero(); j * m],
+            tau: vec![F::zero(); n],
+            b: vec![F::zero(); j],
+            scale: qp.scale.iter().map(|&x| F::splat(x)).collect(),
+            curv: qp.curv.iter().map(|&x| F::splat(x)).collect(),
+            colmax: vec![F::zero(); m],
+            k: vec![F::zero(); j * j],
+            lambda: vec![F::zero(); j],
+            x: vec![F::zero(); v],
+            d: vec![F::zero(); v],
+            gt: vec![F::zero(); j],
+            state: Vec::with_capacity(v),
+            xs: vec![0.0; v],
+            ss: vec![0.0; v],
+        }
+    }
+
+    /// Lane `q`'s solution as the previous sample's optimum of `w` and `lambda`, from which
+    /// the next sample starts.
+    fn restore(&self, q: usize, w: &mut Work, lambda: &mut [f64]) {
+        let (j, v) = (self.lambda.len(), self.x.len());
+        w.size(j, v);
+        for i in 0..v {
+            w.x[i] = self.x[i].0[q];
+            w.d[i] = self.d[i].0[q];
+        }
+        for r in 0..j {
+            lambda[r] = self.lambda[r].0[q];
+        }
+        w.known = true;
+    }
+
+    /// The active set of lane `q`'s solution into `state`, as [`active_set`] reads it from
+    /// `Work`.
+    fn active_set(&mut self, q: usize) {
+        let m = self.colmax.len();
+        self.state.clear();
+        self.state.extend(self.x.iter().zip(&self.d).enumerate().map(|(i, (x, d))| {
+            if i >= m || d.0[q] != 0.0 {
+                1
+            } else if x.0[q] > 0.0 {
+                2
+            } else {
+                0
+            }
+        }));
+    }
+
+    /// Lane `q`'s variables and scales into `xs` and `ss`.
+    fn extract(&mut self, q: usize) {
+        for i in 0..self.x.len() {
+            self.xs[i] = self.x[i].0[q];
+            self.ss[i] = self.scale[i].0[q];
+        }
+    }
+}
+
+/// The inputs of one group of [`LANES`] consecutive samples.
+struct Group<'a> {
+    /// Their joint torques, `LANES × n`.
+    tau: &'a [f64],
+    /// Their moment arms, `LANES × n × M`.
+    arms: &'a [f64],
+    /// Their bounds, `LANES × M`, when given per sample.
+    bounds: Option<&'a [f64]>,
+    /// Links n.
+    n: usize,
+}
+
+#[inline(always)]
+fn lanewise(a: F, f: impl Fn(f64) -> f64) -> F {
+    F(std::array::from_fn(|l| f(a.0[l])))
+}
+
+#[inline(always)]
+fn lane_max(a: F, b: F) -> F {
+    F(std::array::from_fn(|l| a.0[l].max(b.0[l])))
+}
+/// For p = 2, along a trajectory: [`predict`] for [`LANES`] consecutive samples at once, one
+/// SIMD lane each, all from the active set of the sample before them (`ln.state`), with the
+/// same operations in the same order as [`predict`] and [`Qp::primal`]. Returns which lanes
+/// it proved optimal — x(λ) at the multipliers of the set meets the equalities — with their
+/// solutions in `ln.x`, `ln.d` and `ln.lambda`. A lane with a non-finite input, multiplier or
+/// result, or whose factorisation fails, is not accepted (its sample goes to [`solve`]).
+#[inline(always)]
+fn predict_lanes<const J: usize>(qp: &Qp, joints: &[usize], g: &Group<'_>, ln: &mut LaneWork) -> [bool; LANES] {
+    let (j, v, m, n) = (dim::<J>(qp.rows), qp.vars, qp.muscles, g.n);
+    let joints = &joints[..j];
+    // 0 in a lane whose inputs are all finite, NaN otherwise (only the chosen joints' moment
+    // arms are read, as in `solve_sample`).
+    let mut bad = F::load_rows(&mut ln.tau[..n], g.tau, 0, LANES, n, 0);
+    for r in 0..j {
+        ln.b[r] = ln.tau[joints[r] - 1];
+        bad += F::load_rows(&mut ln.at[r * m..(r + 1) * m], g.arms, 0, LANES, n * m, (joints[r] - 1) * m);
+    }
+    for i in 0..m {
+        let mut c = F::zero();
+        for r in 0..j {
+            c = lane_max(c, lanewise(ln.at[r * m + i], f64::abs));
+        }
+        ln.colmax[i] = c;
+    }
+    if let Some(f) = g.bounds {
+        bad += F::load_rows(&mut ln.scale[..m], f, 0, LANES, m, 0);
+        for i in 0..m {
+            let scale = ln.scale[i];
+            ln.curv[i] = scale * scale / (2.0 * qp.weight[i]);
+        }
+    }
+    // The active set's matrix and right-hand side.
+    let k = &mut ln.k[..j * j];
+    k.fill(F::zero());
+    let step = &mut ln.lambda[..j];
+    step.copy_from_slice(&ln.b[..j]);
+    let at = &ln.at[..j * m];
+    for i in 0..m {
+        match ln.state[i] {
+            1 => {
+                let c = ln.curv[i];
+                for r1 in 0..j {
+                    let c = at[r1 * m + i] * c;
+                    for r2 in 0..=r1 {
+                        k[r1 * j + r2] += c * at[r2 * m + i];
+                    }
+                }
+            }
+            2 => {
+                for r in 0..j {
+                    step[r] -= at[r * m + i] * ln.scale[i];
+                }
+            }
+            _ => {}
+        }
+    }
+    // Reserve r's column is the unit vector of row r.
+    for r in 0..v - m {
+        k[r * j + r] += ln.curv[m + r];
+    }
+    // Cholesky and the two triangular solves, as `cholesky` and `cholesky_solve`.
+    let mut factored = [true; LANES];
+    for c in 0..j {
+        let mut s = k[c * j + c];
+        for p in 0..c {
+            s -= k[c * j + p] * k[c * j + p];
+        }
+        for (ok, &sl) in factored.iter_mut().zip(&s.0) {
+            *ok &= sl > 0.0;
+        }
+        let l = s.sqrt();
+        k[c * j + c] = l;
+        for i in c + 1..j {
+            let mut x = k[i * j + c];
+            for p in 0..c {
+                x -= k[i * j + p] * k[c * j + p];
+            }
+            k[i * j + c] = x / l;
+        }
+    }
+    for i in 0..j {
+        let mut x = step[i];
+        for p in 0..i {
+            x -= k[i * j + p] * step[p];
+        }
+        step[i] = x / k[i * j + i];
+    }
+    for i in (0..j).rev() {
+        let mut x = step[i];
+        for p in i + 1..j {
+            x -= k[p * j + i] * step[p];
+        }
+        step[i] = x / k[i * j + i];
+    }
+    // x(λ) and the residual, as `Qp::primal`.
+    let lambda = &ln.lambda[..j];
+    let gt = &mut ln.gt[..j];
+    let mut size = F::zero();
+    for r in 0..j {
+        bad += lambda[r] * 0.0;
+        gt[r] = ln.b[r];
+        size = lane_max(size, lanewise(ln.b[r], f64::abs));
+    }
+    for i in 0..m {
+        let mut s = F::zero();
+        for r in 0..j {
+            s += at[r * m + i] * lambda[r];
+        }
+        let (curv, scale) = (ln.curv[i], ln.scale[i]);
+        let y = s * curv;
+        // As `Qp::var`: clipped to the bounds; the derivative is 0 at a bound but at the kink
+        // y = 0.
+        // (Selects without short-circuits, so that they vectorise.)
+        let x = F(std::array::from_fn(|l| {
+            let (y, f) = (y.0[l], scale.0[l]);
+            let x = if y >= f { f } else { y };
+            if y <= 0.0 {
+                0.0
+            } else {
+                x
+            }
+        }));
+        let d = F(std::array::from_fn(|l| {
+            let (y, f, c) = (y.0[l], scale.0[l], curv.0[l]);
+            if (y == 0.0) | ((y > 0.0) & (y < f)) {
+                c
+            } else {
+                0.0
+            }
+        }));
+        ln.x[i] = x;
+        ln.d[i] = d;
+        for r in 0..j {
+            gt[r] -= at[r * m + i] * x;
+        }
+        size = lane_max(size, lanewise(x, f64::abs) * ln.colmax[i]);
+    }
+    for r in 0..v - m {
+        let curv = ln.curv[m + r];
+        let x = lambda[r] * curv;
+        ln.x[m + r] = x;
+        ln.d[m + r] = curv;
+        gt[r] -= x;
+        size = lane_max(size, lanewise(x, f64::abs));
+    }
+    let mut res = F::zero();
+    for r in 0..j {
+        bad += gt[r] * 0.0;
+        res = lane_max(res, lanewise(gt[r], f64::abs));
+    }
+    std::array::from_fn(|l| factored[l] && bad.0[l] == 0.0 && res.0[l] <= 1e-12 * size.0[l])
+}
+
+/// [`write_sample`] for a group whose lanes were all accepted, lane-wise (p = 2): rows
+/// `lo0..lo0 + LANES` of `out` from `ln`.
+fn write_group(pr: &Problem<'_>, qp: &Qp, lo0: usize, ln: &LaneWork, out: &mut Buffers<'_>) {
+    let (n, m, v) = (ln.tau.len(), qp.muscles, qp.vars);
+    if let Some(b) = out.get_mut(Output::MuscleForces) {
+        F::store_rows(b, lo0, LANES, m, 0, m, |i| ln.x[i]);
+    }
+    if let Some(b) = out.get_mut(Output::Activation) {
+        F::store_rows(b, lo0, LANES, m, 0, m, |i| ln.x[i] / ln.scale[i]);
+    }
+    if let Some(b) = out.get_mut(Output::ReserveTorque) {
+        let reserve = |c: usize| match pr.joints.iter().position(|&k| k == c + 1) {
+            Some(i) if v > m => ln.x[m + i],
+            _ => F::zero(),
+        };
+        F::store_rows(b, lo0, LANES, n, 0, n, reserve);
+    }
+    if let Some(b) = out.get_mut(Output::JointTorque) {
+        F::store_rows(b, lo0, LANES, n, 0, n, |k| ln.tau[k]);
+    }
+    if let Some(b) = out.get_mut(Output::Objective) {
+        // As `Qp::cost_at` for p = 2, summed in the same order.
+        let mut cost = F::zero();
+        for i in 0..v {
+            let a = ln.x[i] / ln.scale[i];
+            cost += if i < m { a * a * qp.weight[i] } else { a * a };
+        }
+        F::store_rows(b, lo0, LANES, 1, 0, 1, |_| cost);
+    }
+    if let Some(b) = out.get_mut(Output::Iterations) {
+        F::store_rows(b, lo0, LANES, 1, 0, 1, |_| F::splat(1.0));
+    }
+    if let Some(b) = out.get_mut(Output::Status) {
+        F::store_rows(b, lo0, LANES, 1, 0, 1, |_| F::splat(Status::Optimal as u8 as f64));
+    }
+}
+
+/// [`predict_lanes`] for the problem's row count, compiled for the instruction set `isa`.
+fn predict_group(isa: Isa, qp: &Qp, joints: &[usize], g: &Group<'_>, ln: &mut LaneWork) -> [bool; LANES] {
+    macro_rules! by_rows {
+        ($($j:literal)*) => {
+            match qp.rows {
+                $($j => predict_isa::<$j>(isa, qp, joints, g, ln),)*
+                _ => predict_isa::<0>(isa, qp, joints, g, ln),
+            }
+        };
+    }
+    by_rows!(1 2 3 4 5 6 7 8 9)
+}
+
+#[inline(always)]
+fn predict_isa<const J: usize>(isa: Isa, qp: &Qp, joints: &[usize], g: &Group<'_>, ln: &mut LaneWork) -> [bool; LANES] {
+    match isa.supported_or_baseline() {
+        // SAFETY: the CPU was detected to support AVX2 (AVX-512F implies it).
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 | Isa::Avx512 => unsafe { predict_avx2::<J>(qp, joints, g, ln) },
+        _ => predict_lanes::<J>(qp, joints, g, ln),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn predict_avx2<const J: usize>(qp: &Qp, joints: &[usize], g: &Group<'_>, ln: &mut LaneWork) -> [bool; LANES] {
+    predict_lanes::<J>(qp, joints, g, ln)
+}
+
 /// The muscle forces that meet the joint torques of every sample at the least cost.
 ///
 /// `inputs` is built with [`Inputs::new`] (θ, θ̇, θ̈ and the external loads; no muscle forces:
@@ -1224,6 +1597,7 @@ struct Scratch {
     work: Work,
     lambda: Vec<f64>,
     warm: Vec<f64>,
+    lanes: LaneWork,
 }
 
 /// [`static_optimization`] into caller-provided buffers (any of the
@@ -1248,10 +1622,8 @@ pub fn static_optimization_into(
     let (n, m) = (chain.n_links(), chain.n_muscles());
     let nj = pr.joints.len();
     let vars = m + if pr.reserves.is_some() { nj } else { 0 };
-    let scratch = || Scratch {
-        tau: vec![0.0; CHUNK * n],
-        arms: vec![0.0; CHUNK * n * m],
-        qp: {
+    let scratch = || {
+        let qp = {
             let mut qp = Qp {
                 rows: nj,
                 vars,
@@ -1280,11 +1652,21 @@ pub fn static_optimization_into(
             qp.curvatures();
             qp.column_sizes();
             qp
-        },
-        work: Work::default(),
-        lambda: vec![0.0; nj],
-        warm: vec![0.0; nj],
+        };
+        Scratch {
+            tau: vec![0.0; CHUNK * n],
+            arms: vec![0.0; CHUNK * n * m],
+            lanes: LaneWork::new(&qp, n),
+            qp,
+            work: Work::default(),
+            lambda: vec![0.0; nj],
+            warm: vec![0.0; nj],
+        }
     };
+    // p = 2 settles most samples of a trajectory by the previous sample's active set, which
+    // is tried on four samples at once.
+    let grouped = pr.exponent == 2.0;
+    let isa = Isa::detect();
     crate::par::run(big_n, CHUNK, settings.parallelism, &dims, out, scratch, |sc, a, b, mut o| {
         let mut first = Ok(());
         let mut s0 = a;
@@ -1309,10 +1691,56 @@ pub fn static_optimization_into(
                     }
                 }
             }
-            for s in s0..s1 {
+            // The lane of the last group that holds the previous sample's solution, when it
+            // is not in `sc.work`: the next group reads its active set there, and it is
+            // moved to `sc.work` only before a sample is solved on its own.
+            let mut held: Option<usize> = None;
+            let mut s = s0;
+            while s < s1 {
+                if !(grouped && (held.is_some() || sc.work.known) && s + LANES <= s1) {
+                    if let Some(h) = held.take() {
+                        sc.lanes.restore(h, &mut sc.work, &mut sc.lambda);
+                    }
+                    solve_sample(chain, &pr, sc, s, s - s0, s - a, &mut o);
+                    s += 1;
+                    continue;
+                }
                 let l = s - s0;
-                let lo = s - a;
-                solve_sample(chain, &pr, sc, s, l, lo, &mut o);
+                let group = Group {
+                    tau: &sc.tau[l * n..(l + LANES) * n],
+                    arms: &sc.arms[l * n * m..(l + LANES) * n * m],
+                    bounds: match pr.max_forces {
+                        MaxForces::PerSample(f) => Some(&f[s * m..(s + LANES) * m]),
+                        _ => None,
+                    },
+                    n,
+                };
+                match held {
+                    Some(h) => sc.lanes.active_set(h),
+                    None => active_set(&sc.qp, &sc.work, &mut sc.lanes.state),
+                }
+                let accepted = predict_group(isa, &sc.qp, &pr.joints, &group, &mut sc.lanes);
+                if accepted == [true; LANES] {
+                    write_group(&pr, &sc.qp, s - a, &sc.lanes, &mut o);
+                    held = Some(LANES - 1);
+                    s += LANES;
+                    continue;
+                }
+                for (q, &ok) in accepted.iter().enumerate() {
+                    if ok {
+                        sc.lanes.extract(q);
+                        let tau = &sc.tau[(l + q) * n..(l + q + 1) * n];
+                        let (x, scale) = (&sc.lanes.xs, &sc.lanes.ss);
+                        write_sample(&pr, &sc.qp, s + q - a, x, scale, tau, Status::Optimal, 1, &mut o);
+                        held = Some(q);
+                    } else {
+                        if let Some(h) = held.take() {
+                            sc.lanes.restore(h, &mut sc.work, &mut sc.lambda);
+                        }
+                        solve_sample(chain, &pr, sc, s + q, l + q, s + q - a, &mut o);
+                    }
+                }
+                s += LANES;
             }
             s0 = s1;
         }
@@ -1341,7 +1769,7 @@ fn solve_sample(
     out: &mut Buffers<'_>,
 ) {
     let (n, m) = (chain.n_links(), chain.n_muscles());
-    let Scratch { tau, arms, qp, work, lambda, warm } = sc;
+    let Scratch { tau, arms, qp, work, lambda, warm, .. } = sc;
     let (nj, v) = (qp.rows, qp.vars);
     let tau = &tau[l * n..(l + 1) * n];
     let arms = &arms[l * n * m..(l + 1) * n * m];
@@ -1379,8 +1807,27 @@ fn solve_sample(
     } else {
         (Status::NonFiniteInput, 0)
     };
+    write_sample(pr, qp, lo, &work.x[..v], &qp.scale[..v], tau, status, iterations, out);
+}
+
+/// Write sample `lo` of `out`: its variables `x` (the muscles', then the reserves') with
+/// their scales (F_max, ρ), its joint torques, status and iteration count; NaN but for the
+/// torques, iterations and status when it is not optimal.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn write_sample(
+    pr: &Problem<'_>,
+    qp: &Qp,
+    lo: usize,
+    x: &[f64],
+    scale: &[f64],
+    tau: &[f64],
+    status: Status,
+    iterations: usize,
+    out: &mut Buffers<'_>,
+) {
+    let (n, m, v) = (tau.len(), qp.muscles, qp.vars);
     let ok = status == Status::Optimal;
-    let x = &work.x;
     let nan = f64::NAN;
     if let Some(b) = out.get_mut(Output::MuscleForces) {
         for mi in 0..m {
@@ -1389,7 +1836,7 @@ fn solve_sample(
     }
     if let Some(b) = out.get_mut(Output::Activation) {
         for mi in 0..m {
-            b[lo * m + mi] = if ok { x[mi] / qp.scale[mi] } else { nan };
+            b[lo * m + mi] = if ok { x[mi] / scale[mi] } else { nan };
         }
     }
     if let Some(b) = out.get_mut(Output::ReserveTorque) {
@@ -1405,7 +1852,7 @@ fn solve_sample(
         b[lo * n..(lo + 1) * n].copy_from_slice(tau);
     }
     if let Some(b) = out.get_mut(Output::Objective) {
-        b[lo] = if ok { (0..v).map(|i| qp.cost(i, x[i])).sum() } else { nan };
+        b[lo] = if ok { (0..v).map(|i| Qp::cost_at(qp, i, x[i], scale[i])).sum() } else { nan };
     }
     if let Some(b) = out.get_mut(Output::Iterations) {
         b[lo] = iterations as f64;
