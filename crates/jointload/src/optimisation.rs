@@ -829,10 +829,10 @@ fn predict<const J: usize>(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> bool {
     }
     // Not regularised: a singular K fails the factorisation, an ill-conditioned one the
     // check below, and either way the Newton loop takes over.
-    if !cholesky::<J>(k, j) {
+    if cholesky::<J, f64>(k, j) != 1.0 {
         return false;
     }
-    cholesky_solve::<J>(&w.k, j, &mut w.step);
+    cholesky_solve::<J, f64>(&w.k, j, &mut w.step);
     let candidate = std::mem::take(&mut w.step);
     let (_, res, size) = qp.primal::<J, false>(&candidate, w);
     let ok = res <= 1e-12 * size;
@@ -887,10 +887,10 @@ fn newton<const J: usize>(
         for r in 0..j {
             k[r * j + r] += 1e-12 * w.pre[r];
         }
-        let newton = cholesky::<J>(k, j);
+        let newton = cholesky::<J, f64>(k, j) == 1.0;
         if newton {
             w.step[..j].copy_from_slice(&w.g[..j]);
-            cholesky_solve::<J>(&w.k, j, &mut w.step);
+            cholesky_solve::<J, f64>(&w.k, j, &mut w.step);
             // At the precision of the multipliers: the Newton step no longer changes λ, and x(λ)
             // cannot get closer (x_i is computed from s_i = (Aᵀλ)_i, a sum that can cancel,
             // times a curvature that can be large). Converged if the residual is small.
@@ -972,10 +972,10 @@ fn polish<const J: usize>(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> bool {
                 }
             }
         }
-        if !cholesky::<J>(k, j) {
+        if cholesky::<J, f64>(k, j) != 1.0 {
             return false;
         }
-        cholesky_solve::<J>(&w.k, j, &mut w.step);
+        cholesky_solve::<J, f64>(&w.k, j, &mut w.step);
         let mut moved = false;
         for (i, col) in qp.at[..j * v].chunks_exact(j).enumerate() {
             let s: f64 = (0..j).map(|r| col[r] * w.step[r]).sum();
@@ -1168,18 +1168,20 @@ fn rank_one<const J: usize>(k: &mut [f64], col: &[f64], c: f64) {
     }
 }
 
-/// In-place Cholesky of a small SPD matrix (row-major, lower triangle read and written);
-/// false if a pivot is not positive.
-fn cholesky<const J: usize>(a: &mut [f64], n: usize) -> bool {
+/// In-place Cholesky of a small SPD matrix (row-major, lower triangle read and written), in
+/// every lane; returns 1 in a lane whose pivots were all positive, 0 in one whose matrix is
+/// not positive definite (its factor is then not to be used).
+#[inline(always)]
+fn cholesky<const J: usize, L: Lane>(a: &mut [L], n: usize) -> L {
     let n = dim::<J>(n);
+    let mut ok = L::splat(1.0);
     for k in 0..n {
         let mut s = a[k * n + k];
         for p in 0..k {
             s -= a[k * n + p] * a[k * n + p];
         }
-        if s.is_nan() || s <= 0.0 {
-            return false;
-        }
+        // NaN compares false: a NaN pivot fails too.
+        ok = L::from_fn(|l| if ok.get(l) == 1.0 && s.get(l) > 0.0 { 1.0 } else { 0.0 });
         let l = s.sqrt();
         a[k * n + k] = l;
         for i in k + 1..n {
@@ -1190,25 +1192,14 @@ fn cholesky<const J: usize>(a: &mut [f64], n: usize) -> bool {
             a[i * n + k] = x / l;
         }
     }
-    true
+    ok
 }
 
-fn cholesky_solve<const J: usize>(a: &[f64], n: usize, b: &mut [f64]) {
-    let n = dim::<J>(n);
-    for i in 0..n {
-        let mut x = b[i];
-        for p in 0..i {
-            x -= a[i * n + p] * b[p];
-        }
-        b[i] = x / a[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut x = b[i];
-        for p in i + 1..n {
-            x -= a[p * n + i] * b[p];
-        }
-        b[i] = x / a[i * n + i];
-    }
+/// Solve L Lᵀ x = b in place with the factor of [`cholesky`] (the mass matrix's solve, with
+/// the row count a constant in the specialised copies).
+#[inline(always)]
+fn cholesky_solve<const J: usize, L: Lane>(a: &[L], n: usize, b: &mut [L]) {
+    crate::stages::mass_matrix::cholesky_solve(a, dim::<J>(n), b);
 }
 
 /// The active set of the solution in `w` as [`predict`] reads it, per variable: 0 at the
@@ -1401,40 +1392,8 @@ fn predict_lanes<const J: usize>(qp: &Qp, joints: &[usize], g: &Group<'_>, ln: &
     for r in 0..v - m {
         k[r * j + r] += ln.curv[m + r];
     }
-    // Cholesky and the two triangular solves, as `cholesky` and `cholesky_solve`.
-    let mut factored = [true; LANES];
-    for c in 0..j {
-        let mut s = k[c * j + c];
-        for p in 0..c {
-            s -= k[c * j + p] * k[c * j + p];
-        }
-        for (ok, &sl) in factored.iter_mut().zip(&s.0) {
-            *ok &= sl > 0.0;
-        }
-        let l = s.sqrt();
-        k[c * j + c] = l;
-        for i in c + 1..j {
-            let mut x = k[i * j + c];
-            for p in 0..c {
-                x -= k[i * j + p] * k[c * j + p];
-            }
-            k[i * j + c] = x / l;
-        }
-    }
-    for i in 0..j {
-        let mut x = step[i];
-        for p in 0..i {
-            x -= k[i * j + p] * step[p];
-        }
-        step[i] = x / k[i * j + i];
-    }
-    for i in (0..j).rev() {
-        let mut x = step[i];
-        for p in i + 1..j {
-            x -= k[p * j + i] * step[p];
-        }
-        step[i] = x / k[i * j + i];
-    }
+    let factored = cholesky::<J, F>(k, j);
+    cholesky_solve::<J, F>(k, j, step);
     // x(λ) and the residual, as `Qp::primal`.
     let lambda = &ln.lambda[..j];
     let gt = &mut ln.gt[..j];
@@ -1491,7 +1450,7 @@ fn predict_lanes<const J: usize>(qp: &Qp, joints: &[usize], g: &Group<'_>, ln: &
         bad += gt[r] * 0.0;
         res = lane_max(res, lanewise(gt[r], f64::abs));
     }
-    std::array::from_fn(|l| factored[l] && bad.0[l] == 0.0 && res.0[l] <= 1e-12 * size.0[l])
+    std::array::from_fn(|l| factored.0[l] == 1.0 && bad.0[l] == 0.0 && res.0[l] <= 1e-12 * size.0[l])
 }
 
 /// [`write_sample`] for a group whose lanes were all accepted, lane-wise (p = 2): rows
