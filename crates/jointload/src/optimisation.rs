@@ -48,8 +48,8 @@
 //! Groups start at each chunk's first sample, so the results do not depend on the thread
 //! count. Counted with callgrind on the benchmark's 3-joint × 9-muscle chain with
 //! reserves, a sample took about 6,600 instructions with the first Newton solver, 4,470 with
-//! the one-sample prediction and 2,240 with the four-sample one (inverse dynamics 330, the
-//! moment arms 760, the prediction 650, writing the outputs 240, the samples solved on their
+//! the one-sample prediction and 2,290 with the four-sample one (inverse dynamics 330, the
+//! moment arms 760, the prediction 700, writing the outputs 240, the samples solved on their
 //! own about 150 spread over all); timed on one core it went from about 490 to about 300 ns
 //! (AMD EPYC, 2 cores, same run).
 //!
