@@ -120,3 +120,64 @@ fn a_reused_scratch_forgets_the_previous_muscle_loads() {
         assert_eq!(run(later, &mut reused), fresh);
     }
 }
+
+/// A kernel run over part of its batch (as the batched driver runs chunks) writes exactly
+/// those samples: into buffers that hold only them, the rows of a run over the whole batch.
+#[test]
+fn a_kernel_run_over_part_of_the_batch_gives_those_rows() {
+    let case = jointload_suite::seeded_case(3, 11, true, 3);
+    let n = case.chain.n_links();
+    let inputs = case.inputs();
+    let k = BlockKernel::new(&case.chain, &inputs, Formulation::Distal).unwrap();
+    let mut whole = Outputs::zeros(case.n_samples, n);
+    k.run(&mut BlockScratch::new(&case.chain), 0, case.n_samples, whole.as_mut()).unwrap();
+    let (start, end) = (3, 9);
+    let mut part = Outputs::zeros(end - start, n);
+    k.run(&mut BlockScratch::new(&case.chain), start, end, part.as_mut()).unwrap();
+    assert_eq!(part.joint_torque, whole.joint_torque[start * n..end * n]);
+    assert_eq!(part.joint_force, whole.joint_force[start * n * 2..end * n * 2]);
+}
+
+/// A thread keeps its last scratch for the next call, but only for a chain of the same
+/// shape: calls alternating between chains of different link and muscle counts give, on one
+/// thread, the bits each gives on a thread of its own.
+#[test]
+fn the_scratch_a_thread_keeps_serves_only_a_chain_of_its_shape() {
+    let case = jointload_suite::seeded_case(3, 5, true, 11);
+    let m = case.chain.n_muscles();
+    assert!(m >= 2, "the case needs muscles to drop");
+    let mut spec = case.chain.spec().clone();
+    spec.muscles.truncate(1);
+    let few = jointload::Chain::new(spec).unwrap();
+    let first: Vec<f64> = case.muscle_forces.chunks(m).map(|row| row[0]).collect();
+    let motion = || jointload::Inputs::new(&case.theta, &case.theta_dot, &case.theta_ddot);
+    let (many_in, few_in) = (motion().muscle_forces(&case.muscle_forces), motion().muscle_forces(&first));
+    let seq = Options { parallelism: Parallelism::Sequential, ..Default::default() };
+    let solve = |chain: &jointload::Chain, inputs: &jointload::Inputs<'_>| {
+        jointload::inverse_dynamics(chain, inputs, &seq).unwrap()
+    };
+    let alone = |chain, inputs| std::thread::scope(|s| s.spawn(|| solve(chain, inputs)).join().unwrap());
+    // Two links and, as `few`, one muscle.
+    let two = jointload_suite::seeded_case(2, 5, true, 12);
+    let mut spec = two.chain.spec().clone();
+    spec.muscles.truncate(1);
+    let short = jointload::Chain::new(spec).unwrap();
+    let two_first: Vec<f64> = two.muscle_forces.chunks(two.chain.n_muscles()).map(|row| row[0]).collect();
+    let short_in = jointload::Inputs::new(&two.theta, &two.theta_dot, &two.theta_ddot).muscle_forces(&two_first);
+    let (want_few, want_many) = (alone(&few, &few_in), alone(&case.chain, &many_in));
+    let want_short = alone(&short, &short_in);
+    assert_ne!(want_few.joint_force, want_many.joint_force, "the muscles must change the joint forces");
+    // On a thread of its own, so that the first call finds no scratch; the short chain first,
+    // so that a longer one could be handed its smaller scratch.
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            for _ in 0..2 {
+                assert_eq!(solve(&short, &short_in), want_short);
+                assert_eq!(solve(&few, &few_in), want_few);
+                assert_eq!(solve(&case.chain, &many_in), want_many);
+            }
+        })
+        .join()
+        .unwrap()
+    });
+}
