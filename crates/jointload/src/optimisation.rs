@@ -813,18 +813,22 @@ fn predict<const J: usize>(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> bool {
     let k = &mut w.k[..j * j];
     k.fill(0.0);
     for (i, col) in qp.at[..j * v].chunks_exact(j).enumerate() {
-        if i >= m || w.d[i] != 0.0 {
-            rank_one::<J>(k, col, qp.curv[i]);
-            if i < m && qp.offset[i] != 0.0 {
-                for r in 0..j {
-                    w.step[r] -= col[r] * qp.offset[i];
+        match standing(i, m, w.x[i], w.d[i]) {
+            FREE => {
+                rank_one::<J>(k, col, qp.curv[i]);
+                if i < m && qp.offset[i] != 0.0 {
+                    for r in 0..j {
+                        w.step[r] -= col[r] * qp.offset[i];
+                    }
                 }
             }
-        } else if w.x[i] > 0.0 {
-            // At its upper bound (this sample's).
-            for r in 0..j {
-                w.step[r] -= col[r] * qp.scale[i];
+            AT_UPPER => {
+                // At its upper bound (this sample's).
+                for r in 0..j {
+                    w.step[r] -= col[r] * qp.scale[i];
+                }
             }
+            _ => {}
         }
     }
     // Not regularised: a singular K fails the factorisation, an ill-conditioned one the
@@ -1202,19 +1206,30 @@ fn cholesky_solve<const J: usize, L: Lane>(a: &[L], n: usize, b: &mut [L]) {
     crate::stages::mass_matrix::cholesky_solve(a, dim::<J>(n), b);
 }
 
-/// The active set of the solution in `w` as [`predict`] reads it, per variable: 0 at the
-/// lower bound, 1 free (every reserve is), 2 at the upper bound.
+/// The active set's codes: a variable at its lower bound, free (every reserve is), or at its
+/// upper bound.
+const AT_LOWER: u8 = 0;
+const FREE: u8 = 1;
+const AT_UPPER: u8 = 2;
+
+/// Where variable i (of `muscles` muscles, then the reserves) of a solution stands, from its
+/// value x and its derivative d = dx/ds: free where d ≠ 0, else at the bound x is at. The
+/// prediction's one reading of an active set.
+#[inline(always)]
+fn standing(i: usize, muscles: usize, x: f64, d: f64) -> u8 {
+    if i >= muscles || d != 0.0 {
+        FREE
+    } else if x > 0.0 {
+        AT_UPPER
+    } else {
+        AT_LOWER
+    }
+}
+
+/// The active set of the solution in `w` ([`standing`] of each variable).
 fn active_set(qp: &Qp, w: &Work, state: &mut Vec<u8>) {
     state.clear();
-    state.extend((0..qp.vars).map(|i| {
-        if i >= qp.muscles || w.d[i] != 0.0 {
-            1
-        } else if w.x[i] > 0.0 {
-            2
-        } else {
-            0
-        }
-    }));
+    state.extend((0..qp.vars).map(|i| standing(i, qp.muscles, w.x[i], w.d[i])));
 }
 
 /// The working arrays of [`predict_lanes`]: one lane per sample of a group of [`LANES`].
@@ -1286,20 +1301,11 @@ impl LaneWork {
         w.known = true;
     }
 
-    /// The active set of lane `q`'s solution into `state`, as [`active_set`] reads it from
-    /// `Work`.
+    /// The active set of lane `q`'s solution into `state` ([`standing`] of each variable).
     fn active_set(&mut self, q: usize) {
         let m = self.colmax.len();
         self.state.clear();
-        self.state.extend(self.x.iter().zip(&self.d).enumerate().map(|(i, (x, d))| {
-            if i >= m || d.0[q] != 0.0 {
-                1
-            } else if x.0[q] > 0.0 {
-                2
-            } else {
-                0
-            }
-        }));
+        self.state.extend(self.x.iter().zip(&self.d).enumerate().map(|(i, (x, d))| standing(i, m, x.0[q], d.0[q])));
     }
 
     /// Lane `q`'s variables and scales into `xs` and `ss`.
@@ -1371,7 +1377,7 @@ fn predict_lanes<const J: usize>(qp: &Qp, joints: &[usize], g: &Group<'_>, ln: &
     let at = &ln.at[..j * m];
     for i in 0..m {
         match ln.state[i] {
-            1 => {
+            FREE => {
                 let c = ln.curv[i];
                 for r1 in 0..j {
                     let c = at[r1 * m + i] * c;
@@ -1380,7 +1386,7 @@ fn predict_lanes<const J: usize>(qp: &Qp, joints: &[usize], g: &Group<'_>, ln: &
                     }
                 }
             }
-            2 => {
+            AT_UPPER => {
                 for r in 0..j {
                     step[r] -= at[r * m + i] * ln.scale[i];
                 }
