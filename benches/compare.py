@@ -965,31 +965,63 @@ def so_trajectory(joints: int, samples: int):
     return theta, amp * w * np.cos(w * t + phase), -amp * w * w * np.sin(w * t + phase)
 
 
+def first_touch_cost(mb: int = 64) -> tuple[float, float]:
+    """ms per MB to write memory fresh from the system (np.empty, first write: page faults and
+    the system zeroing the pages), and to write it again: what a call returning new arrays
+    pays for its outputs on top of computing them."""
+    n = mb * (1 << 20) // 8
+    keep = []  # held, so that each array is fresh memory, not the last one's
+    fresh = again = float("inf")
+    for _ in range(3):
+        a = np.empty(n)
+        keep.append(a)
+        t0 = time.perf_counter()
+        a.fill(1.0)
+        t1 = time.perf_counter()
+        a.fill(2.0)
+        t2 = time.perf_counter()
+        fresh, again = min(fresh, t1 - t0), min(again, t2 - t1)
+    return fresh * 1e3 / mb, again * 1e3 / mb
+
+
 def static_optimization_section(args, jl, aff: Affinity) -> None:
     import quadprog  # type: ignore[import-untyped]
 
+    fresh, again = first_touch_cost()
     print("\n## Static optimisation (p = 2), ns per sample\n")
-    print("| chain | jointload, 1 thread | jointload, 2 threads | 2 threads / 1 | quadprog, one by one | quadprog / jointload | iterations (mean) | optimal |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    print(f"Writing memory fresh from the system costs {fresh:.2f} ms per MB here, writing it again "
+          f"{again:.2f} ms per MB. A call returning new arrays pays that for its outputs "
+          "(216 bytes per sample on 3 × 9, 632 on 9 × 27); with out= it writes arrays reused from "
+          "the call before.\n")
+    print("| chain | outputs | jointload, 1 thread | jointload, 2 threads | 2 threads / 1 | quadprog, one by one | quadprog / jointload | iterations (mean) | optimal |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for joints in (3, 9):
         chain = so_chain(jl, joints)
         th, thd, thdd = so_trajectory(joints, args.so_samples)
         reserves = 200.0  # reserves keep every sample feasible
-        best = {}
-        for threads in (1, 2):
-            (aff.single if threads == 1 else aff.all)()
-            times = []
+        m, n = chain.n_muscles, chain.n_links
+        shapes = {"muscle_forces": (m,), "activation": (m,), "reserve_torque": (n,), "joint_torque": (n,), "objective": ()}
+        bufs = {k: np.empty((args.so_samples,) + v) for k, v in shapes.items()}
+        # One thread (pinned) and two, alternately, so that a slow spell of the machine falls
+        # on both; new arrays, then the same calls writing into out= arrays.
+        best: dict[tuple[str, int], float] = {}
+        for mode in ("new", "out="):
+            times: dict[int, list[float]] = {1: [], 2: []}
             for _ in range(args.repeats):
-                t0 = time.perf_counter()
-                so = chain.static_optimization(th, thd, thdd, reserves=reserves, threads=threads)
-                times.append(time.perf_counter() - t0)
-            best[threads] = min(times) / args.so_samples * 1e9
+                for threads in (1, 2):
+                    (aff.single if threads == 1 else aff.all)()
+                    extra = {"out": bufs} if mode == "out=" else {}
+                    t0 = time.perf_counter()
+                    so = chain.static_optimization(th, thd, thdd, reserves=reserves, threads=threads, **extra)
+                    times[threads].append(time.perf_counter() - t0)
+            for t, v in times.items():
+                best[mode, t] = min(v) / args.so_samples * 1e9
         aff.all()
+        so = chain.static_optimization(th, thd, thdd, reserves=reserves)
         # quadprog on the first samples, one QP per sample, with jointload's R and tau (not timed).
         k = min(args.so_loop_samples, args.so_samples)
         arms = chain.moment_arms(th[:k])
         tau = so.joint_torque[:k]
-        m, n = chain.n_muscles, chain.n_links
         fmax = np.array([mu.max_force for mu in chain.muscles])
         g = np.diag(np.concatenate([2.0 / fmax**2, np.full(n, 2.0 / reserves**2)]))
         box = np.vstack([np.eye(m + n)[:m], -np.eye(m + n)[:m]])
@@ -1005,8 +1037,11 @@ def static_optimization_section(args, jl, aff: Affinity) -> None:
         aff.all()
         err = float(np.max(np.abs(np.array(xs)[:, :m] - so.muscle_forces[:k])))
         ok = float(np.mean(so.status == "optimal"))
-        print(f"| {joints} joints × {3 * joints} muscles | {fmt_ns(best[1])} | {fmt_ns(best[2])} | {best[1] / best[2]:.2f}× "
-              f"| {fmt_ns(qp)} | {qp / best[1]:.0f}× | {so.iterations.mean():.2f} | {ok:.0%} |")
+        for mode in ("new", "out="):
+            one, two = best[mode, 1], best[mode, 2]
+            label = "new arrays" if mode == "new" else "out= arrays, reused"
+            print(f"| {joints} joints × {3 * joints} muscles | {label} | {fmt_ns(one)} | {fmt_ns(two)} | {one / two:.2f}× "
+                  f"| {fmt_ns(qp)} | {qp / one:.0f}× | {so.iterations.mean():.2f} | {ok:.0%} |")
         print(f"  (N = {args.so_samples}; quadprog on the first {k} samples; largest force difference {err:.2e} N)")
         sys.stdout.flush()
 

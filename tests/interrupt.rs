@@ -1,5 +1,6 @@
-//! A registered interrupt check stops a long batch between its parts, having written every
-//! sample before the point it stopped at. (Its own test binary: the check is process-wide.)
+//! A registered interrupt check stops a long batch (on one thread: between its parts; on
+//! several: no chunk is taken after it), having written every sample before the point it
+//! stopped at and none after. (Its own test binary: the check is process-wide.)
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 

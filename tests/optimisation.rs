@@ -674,3 +674,80 @@ fn empty_and_repeated_joints_are_typed_errors() {
         assert!(e.to_string().contains(found), "{e}");
     }
 }
+
+/// Every value of every output is written, whatever the sample's status, the reserves and the
+/// joints chosen (the Python package hands out its output arrays uninitialised, so a value
+/// left unwritten would be whatever the memory held). The buffers start filled with a NaN of
+/// a payload no computation makes, and none of it may be left.
+#[test]
+fn every_value_of_every_output_is_written() {
+    use jointload::optimisation::static_optimization_into;
+    use jointload::outputs::{Buffers, Output, STATIC_OPTIMIZATION};
+    let junk = f64::from_bits(0x7ff8_dead_beef_0001);
+    let run = |chain: &Chain, inputs: &Inputs<'_>, settings: &Settings<'_>| -> Vec<(Output, usize, Vec<f64>)> {
+        let big_n = inputs.theta.len() / chain.n_links();
+        let (n, m) = (chain.n_links(), chain.n_muscles());
+        let per = |o: Output| match o {
+            Output::MuscleForces | Output::Activation => m,
+            Output::ReserveTorque | Output::JointTorque => n,
+            _ => 1,
+        };
+        let mut bufs: Vec<Vec<f64>> = STATIC_OPTIMIZATION.iter().map(|&o| vec![junk; big_n * per(o)]).collect();
+        let mut out = Buffers::new();
+        for (&o, b) in STATIC_OPTIMIZATION.iter().zip(bufs.iter_mut()) {
+            out = out.with(o, b);
+        }
+        static_optimization_into(chain, inputs, settings, out).unwrap();
+        STATIC_OPTIMIZATION.iter().zip(bufs).map(|(&o, b)| (o, big_n, b)).collect()
+    };
+    let unwritten = |got: &[(Output, usize, Vec<f64>)]| -> Vec<String> {
+        got.iter()
+            .flat_map(|(o, _, b)| {
+                b.iter()
+                    .enumerate()
+                    .filter(|(_, x)| x.to_bits() == junk.to_bits())
+                    .map(move |(i, _)| format!("{o:?}[{i}]"))
+            })
+            .collect()
+    };
+    // One link and one muscle that cannot hold θ̈ = 500 without a reserve; a NaN sample; 40
+    // ordinary samples, settled four at a time after the first.
+    let one = Chain::new(ChainSpec {
+        links: vec![Link::new("l", 0.3, 1.0, [0.1, 0.0], 0.01)],
+        muscles: vec![Muscle::new("m", ("base", [0.0, 0.05]), ("l", [0.05, 0.0])).with_max_force(100.0)],
+        gravity: [0.0, -9.81],
+        ..Default::default()
+    })
+    .unwrap();
+    let big_n = 43;
+    let theta: Vec<f64> = (0..big_n).map(|s| if s == 1 { f64::NAN } else { -1.0 + 0.01 * s as f64 }).collect();
+    let thdd: Vec<f64> = (0..big_n).map(|s| if s == 2 { 500.0 } else { 1.0 }).collect();
+    let zero = vec![0.0; big_n];
+    let inputs = Inputs::new(&theta, &zero, &thdd);
+    for exponent in [2.0, 1.5] {
+        let got = run(&one, &inputs, &Settings { exponent, parallelism: seq(), ..Default::default() });
+        let status = &got.iter().find(|g| g.0 == Output::Status).unwrap().2;
+        assert_eq!(status[1], Status::NonFiniteInput as u8 as f64);
+        assert_eq!(status[2], Status::Infeasible as u8 as f64);
+        assert!(status[3..].iter().all(|&c| c == 0.0), "{status:?}");
+        assert_eq!(unwritten(&got), Vec::<String>::new(), "p = {exponent}");
+    }
+    // Four links, reserves at joints 1 and 3 only (joints 2 and 4 have none); two threads.
+    let case = jointload_suite::seeded_case(4, 700, true, 5);
+    let ch = &case.chain;
+    let thdd: Vec<f64> = case.theta_ddot.iter().map(|x| x * 0.1).collect();
+    let inputs = Inputs::new(&case.theta, &case.theta_dot, &thdd).contact_forces(&case.contact_forces);
+    let reserves = vec![20.0; 4];
+    let fmax: Vec<f64> = (0..ch.n_muscles()).map(|i| 1500.0 + 100.0 * i as f64).collect();
+    for joints in [&[1usize, 3][..], &[1, 2, 3, 4][..]] {
+        let settings = Settings {
+            reserves: Some(&reserves),
+            joints: Some(joints),
+            max_forces: MaxForces::PerMuscle(&fmax),
+            parallelism: Parallelism::Threads(2),
+            ..Default::default()
+        };
+        let got = run(ch, &inputs, &settings);
+        assert_eq!(unwritten(&got), Vec::<String>::new(), "joints {joints:?}");
+    }
+}

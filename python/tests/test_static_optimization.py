@@ -211,3 +211,63 @@ def test_given_moment_arms_reproduce_the_geometric_ones() -> None:
     )
     np.testing.assert_array_equal(a.muscle_forces, b.muscle_forces)
     np.testing.assert_array_equal(a.reserve_torque, b.reserve_torque)
+
+
+SO_OUT = ("muscle_forces", "activation", "reserve_torque", "joint_torque", "objective")
+
+
+def so_out_case():
+    """A trajectory of the 3-link chain of problem(2) over 2 x 700 samples (several chunks of
+    256 on two threads), with a NaN sample, reserves at every joint."""
+    chain, s, fmax, joints, rng = problem(2, n_muscles=5)
+    n, m = chain.n_links, chain.n_muscles
+    t = np.linspace(0.0, 2.0, 1400)[:, None]
+    theta = (0.3 * np.sin(2 * np.pi * t + np.arange(n)) - 0.5).reshape(2, 700, n)
+    theta_dot = (0.6 * np.pi * np.cos(2 * np.pi * t + np.arange(n))).reshape(2, 700, n)
+    theta_ddot = (-1.2 * np.pi**2 * np.sin(2 * np.pi * t + np.arange(n))).reshape(2, 700, n)
+    theta[1, 33, 0] = np.nan
+    shapes = {"muscle_forces": (2, 700, m), "activation": (2, 700, m), "reserve_torque": (2, 700, n),
+              "joint_torque": (2, 700, n), "objective": (2, 700)}
+    return chain, (theta, theta_dot, theta_ddot), dict(max_forces=fmax, reserves=30.0), shapes
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_out_arrays_receive_the_estimates_and_are_returned(threads: int) -> None:
+    """The caller's arrays get the very bits of a call without out= (the two only differ in who
+    allocates); every value is written (they start at a value no output takes)."""
+    chain, args, kw, shapes = so_out_case()
+    bufs = {name: np.full(shapes[name], 7.25e300) for name in SO_OUT}
+    res = chain.static_optimization(*args, threads=threads, out=bufs, **kw)
+    fresh = chain.static_optimization(*args, threads=threads, **kw)
+    for name in SO_OUT:
+        got = getattr(res, name)
+        assert got is bufs[name], name
+        assert got.flags.writeable, name  # the caller's array stays the caller's
+        assert got.tobytes() == getattr(fresh, name).tobytes(), name
+        assert not (got == 7.25e300).any(), name
+    assert res.status[1, 33] == "non_finite_input" and (res.status == fresh.status).all()
+    assert res.iterations.tobytes() == fresh.iterations.tobytes()
+    # Arrays not given are made as usual, read-only; a second call overwrites in full.
+    only = {"muscle_forces": bufs["muscle_forces"]}
+    swapped = tuple(a[::-1].copy() for a in args)
+    res2 = chain.static_optimization(*swapped, threads=threads, out=only, **kw)
+    assert res2.muscle_forces is bufs["muscle_forces"] and not res2.activation.flags.writeable
+    assert bufs["muscle_forces"].tobytes() == chain.static_optimization(*swapped, **kw).muscle_forces.tobytes()
+
+
+def test_out_errors_name_the_array() -> None:
+    chain, args, kw, shapes = so_out_case()
+    ok = {name: np.empty(shapes[name]) for name in SO_OUT}
+    with pytest.raises(jl.InputError, match=r'^out: expected keys among "muscle_forces", "activation", "reserve_torque", "joint_torque", "objective", found "status"'):
+        chain.static_optimization(*args, out={"status": np.empty((2, 700))}, **kw)
+    with pytest.raises(jl.ShapeError, match=r'^out\["reserve_torque"\]: expected shape \(2, 700, 3\)'):
+        chain.static_optimization(*args, out={"reserve_torque": ok["muscle_forces"]}, **kw)
+    per_sample = np.full(shapes["muscle_forces"], 900.0)
+    with pytest.raises(jl.InputError, match=r'^out\["activation"\]: expected an array that shares no memory .* overlaps max_forces$'):
+        chain.static_optimization(*args, out={"activation": per_sample}, **{**kw, "max_forces": per_sample})
+    with pytest.raises(jl.InputError, match=r'^out\["activation"\]: .*overlaps out\["muscle_forces"\]$'):
+        chain.static_optimization(*args, out={"muscle_forces": ok["muscle_forces"], "activation": ok["muscle_forces"]}, **kw)
+    frozen = ok["objective"].copy()
+    frozen.flags.writeable = False
+    with pytest.raises(jl.InputError, match=r'^out\["objective"\]: .*read-only'):
+        chain.static_optimization(*args, out={"objective": frozen}, **kw)

@@ -167,17 +167,41 @@ pub(crate) fn zeros<'py>(
     what: &str,
     hint: &dyn Fn() -> String,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    new_array(py, shape, what, hint, true)
+}
+
+/// As [`zeros`], but the values are whatever the memory held (`numpy.empty`): for an output
+/// the core writes wholly, value by value, in every sample (static optimisation; a Rust test
+/// fills the buffers with a marker and checks none is left). It saves zeroing the memory on
+/// the calling thread before the threads write it.
+pub(crate) fn uninitialised<'py>(
+    py: Python<'py>,
+    shape: &[usize],
+    what: &str,
+    hint: &dyn Fn() -> String,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    new_array(py, shape, what, hint, false)
+}
+
+fn new_array<'py>(
+    py: Python<'py>,
+    shape: &[usize],
+    what: &str,
+    hint: &dyn Fn() -> String,
+    zeroed: bool,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let mut dims = shape.iter().map(|&d| numpy::npyffi::npy_intp::try_from(d).unwrap_or(-1)).collect::<Vec<_>>();
-    // SAFETY: PyArray_Zeros takes the dimensions and steals the dtype reference, as in the numpy
-    // crate's own `PyArray::zeros`; a null result carries a Python error (too large, no memory).
+    // SAFETY: PyArray_Zeros and PyArray_Empty take the dimensions and steal the dtype
+    // reference, as in the numpy crate's own `PyArray::zeros`; a null result carries a Python
+    // error (too large, no memory).
     let array = unsafe {
-        let ptr = numpy::PY_ARRAY_API.PyArray_Zeros(
-            py,
-            dims.len() as std::os::raw::c_int,
-            dims.as_mut_ptr(),
-            numpy::dtype::<f64>(py).into_dtype_ptr(),
-            0,
-        );
+        let (nd, d, dtype) =
+            (dims.len() as std::os::raw::c_int, dims.as_mut_ptr(), numpy::dtype::<f64>(py).into_dtype_ptr());
+        let ptr = if zeroed {
+            numpy::PY_ARRAY_API.PyArray_Zeros(py, nd, d, dtype, 0)
+        } else {
+            numpy::PY_ARRAY_API.PyArray_Empty(py, nd, d, dtype, 0)
+        };
         Bound::from_owned_ptr_or_err(py, ptr)
     };
     array
@@ -193,7 +217,7 @@ pub(crate) fn zeros<'py>(
             err.set_cause(py, Some(e));
             err
         })
-        // SAFETY: PyArray_Zeros with the float64 dtype returns a float64 ndarray.
+        // SAFETY: PyArray_Zeros/PyArray_Empty with the float64 dtype return a float64 ndarray.
         .map(|a| unsafe { a.cast_into_unchecked::<PyArrayDyn<f64>>() })
 }
 
@@ -203,7 +227,8 @@ pub(crate) struct Raw {
     len: usize,
 }
 
-// SAFETY: a `Raw` is either the only handle on the data of an array created by `zeros` and not
+// SAFETY: a `Raw` is either the only handle on the data of an array created by `zeros` or
+// `uninitialised` (whose memory holds some bytes, and any bit pattern is a valid f64) and not
 // yet shown to Python, or the data of a caller's `out=` array borrowed exclusively for writing
 // (its numpy-crate guard is held until the core is done, and it was checked to share no memory
 // with the inputs or the other outputs);

@@ -20,7 +20,7 @@
 
 use std::sync::Arc;
 
-use jointload::error::{fmt_shape, Extent};
+use jointload::error::fmt_shape;
 use jointload::frames::Side;
 use jointload::outputs::{Dims, CONTRIBUTIONS, COUNT, INVERSE_DYNAMICS};
 use jointload::table::{contribution_row, contributions_table, Arrays, Component, Totals};
@@ -33,8 +33,8 @@ use pyo3::exceptions::{PyAttributeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple, PyType};
 
-use crate::arrays::{freeze, internal_error, span, to_array, usable, view, writeable, zeros, Raw};
-use crate::error::{invalid_option, shape, to_py, InputError};
+use crate::arrays::{freeze, internal_error, span, to_array, view, zeros, Raw};
+use crate::error::{invalid_option, to_py};
 use crate::inputs::{convert, Given};
 use crate::model::{type_name, PyChain};
 use crate::options::{
@@ -55,11 +55,6 @@ const ID: usize = INVERSE_DYNAMICS.len();
 /// `outputs=` and the arrays of `out=`).
 fn id_position(o: Output) -> usize {
     INVERSE_DYNAMICS.iter().position(|&x| x == o).unwrap_or(ID)
-}
-
-/// The argument named in errors about an out= array.
-fn out_argument(o: Output) -> String {
-    format!("out[{:?}]", o.name())
 }
 
 /// The Python arguments of `Chain.inverse_dynamics`, as received.
@@ -121,71 +116,6 @@ fn parse_outputs(outputs: Option<&Bound<'_, PyAny>>) -> PyResult<[bool; ID]> {
     Ok(selected)
 }
 
-/// `out=`: None, or a mapping from names of [`output_names`] (each among the outputs computed)
-/// to the caller's arrays to write them into. Only the names and the arrays' kind are checked
-/// here; their shapes are checked against the batch by the caller.
-fn parse_out<'py>(
-    out: Option<&Bound<'py, PyAny>>,
-    selected: &[bool; ID],
-) -> PyResult<[Option<Bound<'py, PyArrayDyn<f64>>>; ID]> {
-    let mut arrays: [Option<Bound<'py, PyArrayDyn<f64>>>; ID] = Default::default();
-    let Some(obj) = out.filter(|o| !o.is_none()) else { return Ok(arrays) };
-    let map = obj.cast::<pyo3::types::PyMapping>().map_err(|_| {
-        PyTypeError::new_err(format!(
-            "out: expected None or a dict of output names to numpy arrays, found {}",
-            type_name(obj)
-        ))
-    })?;
-    for item in map.items()?.iter() {
-        let (key, value): (Bound<'py, PyAny>, Bound<'py, PyAny>) = item.extract()?;
-        let name = key.cast::<PyString>().map_err(|_| {
-            PyTypeError::new_err(format!("out: expected output names (str) as keys, found {}", type_name(&key)))
-        })?;
-        let name = name.to_cow()?;
-        let names = output_names();
-        let Some(i) = names.iter().position(|&o| o == name) else {
-            let known = names.iter().map(|o| format!("{o:?}")).collect::<Vec<_>>().join(", ");
-            return Err(invalid_option("out", &format!("keys among {known}"), format!("{name:?}")));
-        };
-        if !selected[i] {
-            return Err(invalid_option(
-                "out",
-                "keys among the outputs computed (outputs=)",
-                format!("{name:?}, which outputs= leaves out"),
-            ));
-        }
-        let argument = &out_argument(INVERSE_DYNAMICS[i]);
-        // No conversion: results written into a converted copy would be lost.
-        let array = value.cast::<PyArrayDyn<f64>>().map_err(|_| match value.getattr("dtype") {
-            // An array of another dtype: a value outside the domain; anything else: a wrong type.
-            Ok(d) => InputError::new_err(format!(
-                "{argument}: expected a numpy.ndarray of dtype float64 (native byte order), found {} of dtype {d}",
-                type_name(&value)
-            )),
-            Err(_) => PyTypeError::new_err(format!(
-                "{argument}: expected a numpy.ndarray of dtype float64, found {}",
-                type_name(&value)
-            )),
-        })?;
-        if !usable(array) || !writeable(array) {
-            return Err(InputError::new_err(format!(
-                "{argument}: expected a writeable, C-contiguous, aligned array, found one that is {}",
-                [
-                    (!writeable(array)).then_some("read-only"),
-                    (!array.is_c_contiguous()).then_some("not C-contiguous"),
-                    (!array.is_aligned()).then_some("not aligned"),
-                ]
-                .into_iter()
-                .flatten()
-                .collect::<Vec<_>>()
-                .join(" and ")
-            )));
-        }
-        arrays[i] = Some(array.clone());
-    }
-    Ok(arrays)
-}
-
 /// Evaluate a batch: validate while attached, compute detached, wrap the outputs.
 pub fn inverse_dynamics<'py>(
     py: Python<'py>,
@@ -196,7 +126,7 @@ pub fn inverse_dynamics<'py>(
     let frame = parse_point_frame(a.contact_point_frame)?;
     let joints = parse_joints(chain, a.joints, a.contributions)?;
     let selected = parse_outputs(a.outputs)?;
-    let given = parse_out(a.out, &selected)?;
+    let given = crate::out::parse(a.out, &INVERSE_DYNAMICS, &selected)?;
     let parallelism = parse_threads(a.threads)?;
 
     let converted = convert(
@@ -232,20 +162,21 @@ pub fn inverse_dynamics<'py>(
     let mut owned = [true; COUNT];
     // The caller's out= arrays, borrowed for writing until the core is done with them.
     let mut written: Vec<PyReadwriteArrayDyn<'py, f64>> = Vec::new();
-    let input_spans: Vec<(&str, std::ops::Range<usize>)> = [
-        ("theta", Some(inputs.theta)),
-        ("theta_dot", Some(inputs.theta_dot)),
-        ("theta_ddot", inputs.theta_ddot),
-        ("muscle_forces", inputs.muscle_forces),
-        ("contact_forces", inputs.contact_forces),
-        ("contact_points", inputs.contact_points),
-        ("contact_moments", inputs.contact_moments),
-        ("base_acceleration", inputs.base_acceleration),
-    ]
-    .into_iter()
-    .filter_map(|(name, s)| s.map(|s| (name, span(s))))
-    .collect();
-    let mut out_spans: Vec<(String, std::ops::Range<usize>)> = Vec::new();
+    let mut claims = crate::out::Claims::new(
+        [
+            ("theta", Some(inputs.theta)),
+            ("theta_dot", Some(inputs.theta_dot)),
+            ("theta_ddot", inputs.theta_ddot),
+            ("muscle_forces", inputs.muscle_forces),
+            ("contact_forces", inputs.contact_forces),
+            ("contact_points", inputs.contact_points),
+            ("contact_moments", inputs.contact_moments),
+            ("base_acceleration", inputs.base_acceleration),
+        ]
+        .into_iter()
+        .filter_map(|(name, s)| s.map(|s| (name.to_owned(), span(s))))
+        .collect(),
+    );
     for (i, &output) in INVERSE_DYNAMICS.iter().enumerate() {
         if !selected[i] {
             continue;
@@ -255,50 +186,7 @@ pub fn inverse_dynamics<'py>(
             continue;
         };
         owned[output as usize] = false;
-        let argument = out_argument(output);
-        if array.shape() != with(output) {
-            return Err(shape(
-                &argument,
-                Extent::Shape(with(output)),
-                Extent::Shape(array.shape().to_vec()),
-                format!(
-                    "theta's batch shape {}, then {} for {}",
-                    fmt_shape(&batch),
-                    fmt_shape(&output.tail(&dims)),
-                    output.name()
-                ),
-            ));
-        }
-        // The core reads the inputs while it writes the outputs: no two may share memory.
-        let start = array.data() as usize;
-        let here = start..start + array.len() * std::mem::size_of::<f64>();
-        if !here.is_empty() {
-            let clash = input_spans
-                .iter()
-                .map(|(name, r)| (name.to_string(), r))
-                .chain(out_spans.iter().map(|(name, r)| (name.clone(), r)))
-                .find(|(_, r)| !r.is_empty() && r.start < here.end && here.start < r.end);
-            if let Some((other, _)) = clash {
-                return Err(InputError::new_err(format!(
-                    "{argument}: expected an array that shares no memory with the inputs or the other outputs, found one that overlaps {other}"
-                )));
-            }
-        }
-        // Converting the inputs may have run Python code (`__array__`): check the kind again.
-        if !usable(&array) || !writeable(&array) {
-            return Err(InputError::new_err(format!(
-                "{argument}: expected a writeable, C-contiguous, aligned array, found one that changed during the call"
-            )));
-        }
-        // Also registers the write with the numpy crate's borrow tracking (other extensions).
-        let guard = array.try_readwrite().map_err(|e| {
-            InputError::new_err(format!(
-                "{argument}: expected an array nothing else is reading or writing (no input or other out= array \
-                 shares its memory), found it borrowed ({e})"
-            ))
-        })?;
-        out_spans.push((argument, here));
-        written.push(guard);
+        written.push(claims.claim(&array, output, &batch, &dims)?);
         arrays[output as usize] = Some(array);
     }
     if let Some(js) = &joints {

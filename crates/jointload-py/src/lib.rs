@@ -23,6 +23,7 @@ mod inverse_dynamics;
 mod model;
 mod optimisation;
 mod options;
+mod out;
 mod results;
 
 /// Native core of jointload: closed-form joint torques and joint reaction forces of planar

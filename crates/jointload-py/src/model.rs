@@ -1170,15 +1170,22 @@ impl PyChain {
     /// converge is "max_iterations"; both have NaN forces, and the batch goes on. Raises
     /// ModelError when a chosen joint is spanned by no muscle and there are no reserves.
     /// Joint loads from the estimates: inverse_dynamics(..., muscle_forces=so.muscle_forces).
+    ///
+    /// out: None, or a dict from "muscle_forces", "activation", "reserve_torque",
+    /// "joint_torque" or "objective" to writeable, C-contiguous float64 arrays of the result's
+    /// shapes, which the call writes instead of new ones (to reuse memory over many trials);
+    /// the result holds those arrays. An interrupted call (KeyboardInterrupt) has written the
+    /// samples before the point it stopped at and left the rest as they were.
     #[pyo3(
         signature = (
             theta, theta_dot, theta_ddot, *, contact_forces = None, contact_points = None,
             contact_point_frame = None, contact_moments = None, base_acceleration = None, max_forces = None,
-            exponent = None, weights = None, reserves = None, moment_arms = None, joints = None, threads = None
+            exponent = None, weights = None, reserves = None, moment_arms = None, joints = None, threads = None,
+            out = None
         ),
         text_signature = "($self, theta, theta_dot, theta_ddot, *, contact_forces=None, contact_points=None, \
             contact_point_frame='link', contact_moments=None, base_acceleration=None, max_forces=None, \
-            exponent=2.0, weights=None, reserves=None, moment_arms=None, joints=None, threads=None)"
+            exponent=2.0, weights=None, reserves=None, moment_arms=None, joints=None, threads=None, out=None)"
     )]
     #[allow(clippy::too_many_arguments)] // The keyword arguments of the analysis, one Rust argument each.
     fn static_optimization<'py>(
@@ -1199,6 +1206,7 @@ impl PyChain {
         moment_arms: Option<&Bound<'py, PyAny>>,
         joints: Option<&Bound<'py, PyAny>>,
         threads: Option<&Bound<'py, PyAny>>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<crate::optimisation::PyStaticOptimization> {
         let contact_point_frame = &text_option(contact_point_frame, "contact_point_frame", "link")?;
         let exponent = number_option(exponent, "exponent", 2.0)?;
@@ -1218,6 +1226,7 @@ impl PyChain {
             moment_arms,
             joints,
             threads,
+            out,
         };
         crate::optimisation::static_optimization(py, &self.inner, &args)
     }

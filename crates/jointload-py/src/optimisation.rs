@@ -1,8 +1,11 @@
 //! Bindings of [`jointload::optimisation`]: `Chain.static_optimization` and its result.
 //!
 //! As for inverse dynamics: the inputs are converted and checked while attached, the outputs
-//! are zeroed numpy arrays of their final shape that the core writes while the interpreter is
-//! released, then made read-only; the status codes become an array of their names.
+//! are numpy arrays of their final shape that the core writes while the interpreter is
+//! released, then made read-only. The arrays are not zeroed first (the core writes every value
+//! of every sample), and the status names and integer iteration counts are made from the
+//! core's codes when first read: the calling thread does no per-sample work that the threads
+//! could have done or that a caller may not need.
 
 use std::sync::Arc;
 
@@ -13,9 +16,10 @@ use jointload::{Buffers, Chain, Output};
 use numpy::prelude::*;
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyTuple, PyType};
 
-use crate::arrays::{as_f64_array, freeze, guard, internal_error, slice, zeros, Raw};
+use crate::arrays::{as_f64_array, freeze, guard, internal_error, slice, uninitialised, Raw};
 use crate::error::{invalid_option, shape, to_py};
 use crate::inputs::{convert, Given};
 use crate::options::{parse_joints, parse_point_frame, parse_threads};
@@ -38,7 +42,13 @@ pub struct Arguments<'a, 'py> {
     pub moment_arms: Option<&'a Bound<'py, PyAny>>,
     pub joints: Option<&'a Bound<'py, PyAny>>,
     pub threads: Option<&'a Bound<'py, PyAny>>,
+    pub out: Option<&'a Bound<'py, PyAny>>,
 }
+
+/// The outputs a caller may give in `out=` (the float64 ones; iterations and status are
+/// integers and names, made from the core's codes).
+const OUT: [Output; 5] =
+    [Output::MuscleForces, Output::Activation, Output::ReserveTorque, Output::JointTorque, Output::Objective];
 
 /// An optional float64 array argument, converted, with its shape.
 fn optional<'py>(
@@ -57,6 +67,7 @@ pub fn static_optimization<'py>(
 ) -> PyResult<PyStaticOptimization> {
     let frame = parse_point_frame(a.contact_point_frame)?;
     let parallelism = parse_threads(a.threads)?;
+    let given = crate::out::parse(a.out, &OUT, &[true; OUT.len()])?;
     let joints = parse_joints(chain, a.joints, true)?.ok_or_else(internal_error)?;
     let converted = convert(
         py,
@@ -155,10 +166,41 @@ pub fn static_optimization<'py>(
     };
     let dims = Dims::of(chain);
     let hint = || "; split the batch".to_owned();
-    let arrays = STATIC_OPTIMIZATION
-        .iter()
-        .map(|&o| zeros(py, &o.shape(&batch, &dims), o.name(), &hint))
-        .collect::<PyResult<Vec<_>>>()?;
+    // The core reads the inputs while it writes the outputs: no out= array may share their
+    // memory (or another's).
+    let mut claims = crate::out::Claims::new(
+        [
+            ("theta", Some(inputs.theta)),
+            ("theta_dot", Some(inputs.theta_dot)),
+            ("theta_ddot", inputs.theta_ddot),
+            ("contact_forces", inputs.contact_forces),
+            ("contact_points", inputs.contact_points),
+            ("contact_moments", inputs.contact_moments),
+            ("base_acceleration", inputs.base_acceleration),
+            ("max_forces", max_slice),
+            ("weights", settings.weights),
+            ("moment_arms", settings.moment_arms),
+        ]
+        .into_iter()
+        .filter_map(|(name, s)| s.map(|s| (name.to_owned(), crate::arrays::span(s))))
+        .collect(),
+    );
+    let mut written = Vec::new();
+    let mut owned = Vec::new();
+    let mut arrays = Vec::with_capacity(STATIC_OPTIMIZATION.len());
+    for &o in &STATIC_OPTIMIZATION {
+        match OUT.iter().position(|&x| x == o).and_then(|i| given[i].clone()) {
+            Some(array) => {
+                written.push(claims.claim(&array, o, &batch, &dims)?);
+                owned.push(false);
+                arrays.push(array);
+            }
+            None => {
+                owned.push(true);
+                arrays.push(uninitialised(py, &o.shape(&batch, &dims), o.name(), &hint)?);
+            }
+        }
+    }
     let mut raw: Vec<Raw> = arrays.iter().map(Raw::of).collect();
     let result = py.detach(|| {
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -175,29 +217,66 @@ pub fn static_optimization<'py>(
         Ok(Err(e)) => return Err(to_py(e)),
         Err(_) => return Err(internal_error()),
     }
-    let get = |o: Output| arrays[STATIC_OPTIMIZATION.iter().position(|&x| x == o).unwrap_or(0)].clone();
-    // The codes as integers and as names.
-    let np = crate::arrays::numpy(py)?;
-    let codes = get(Output::Status).call_method1("astype", ("int64",))?;
-    let status = np.call_method1("array", (PyTuple::new(py, STATUS)?,))?.get_item(&codes)?;
-    status.getattr("flags")?.setattr("writeable", false)?;
-    let iterations = get(Output::Iterations).call_method1("astype", ("int64",))?;
-    iterations.getattr("flags")?.setattr("writeable", false)?;
+    drop(written);
+    // The arrays made here become read-only; the caller's out= arrays stay as they were.
+    let get = |o: Output| {
+        let i = STATIC_OPTIMIZATION.iter().position(|&x| x == o).unwrap_or(0);
+        if owned[i] {
+            freeze(arrays[i].clone())
+        } else {
+            arrays[i].clone().unbind()
+        }
+    };
     Ok(PyStaticOptimization {
-        muscle_forces: freeze(get(Output::MuscleForces)),
-        activation: freeze(get(Output::Activation)),
-        reserve_torque: freeze(get(Output::ReserveTorque)),
-        joint_torque: freeze(get(Output::JointTorque)),
-        objective: freeze(get(Output::Objective)),
-        iterations: iterations.unbind(),
-        status: status.unbind(),
+        muscle_forces: get(Output::MuscleForces),
+        activation: get(Output::Activation),
+        reserve_torque: get(Output::ReserveTorque),
+        joint_torque: get(Output::JointTorque),
+        objective: get(Output::Objective),
+        iterations: Lazy::from_core(get(Output::Iterations)),
+        status: Lazy::from_core(get(Output::Status)),
         joints: PyTuple::new(py, &joints)?.unbind(),
         batch,
     })
 }
 
+/// An array of the result made from the core's float64 codes when first read (and kept), or
+/// given whole (a result rebuilt from its pickle).
+struct Lazy {
+    codes: Option<Py<PyArrayDyn<f64>>>,
+    made: PyOnceLock<Py<PyAny>>,
+}
+
+impl Lazy {
+    fn from_core(codes: Py<PyArrayDyn<f64>>) -> Lazy {
+        Lazy { codes: Some(codes), made: PyOnceLock::new() }
+    }
+
+    fn given(py: Python<'_>, array: Py<PyAny>) -> Lazy {
+        let made = PyOnceLock::new();
+        let _ = made.set(py, array);
+        Lazy { codes: None, made }
+    }
+
+    /// The array, made by `make` from the codes on the first call.
+    fn get<'py>(
+        &self,
+        py: Python<'py>,
+        make: impl FnOnce(&Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let made = self.made.get_or_try_init(py, || {
+            let codes = self.codes.as_ref().ok_or_else(internal_error)?.bind(py).clone().into_any();
+            let array = make(&codes)?;
+            array.getattr("flags")?.setattr("writeable", false)?;
+            Ok::<_, PyErr>(array.unbind())
+        })?;
+        Ok(made.bind(py).clone())
+    }
+}
+
 /// The result of `Chain.static_optimization` for a batch, arrays with theta's batch shape
-/// `...` in front (read-only).
+/// `...` in front (read-only, except those the caller gave with out=, which are the caller's
+/// own arrays).
 ///
 /// muscle_forces (..., M): the estimated tensions, N; activation (..., M): muscle_forces /
 /// F_max; reserve_torque (..., n): the reserve actuators' torques, N m (0 where there is none
@@ -223,12 +302,8 @@ pub struct PyStaticOptimization {
     /// (...): the cost at the estimate.
     #[pyo3(get)]
     objective: Py<PyArrayDyn<f64>>,
-    /// (...): solver iterations.
-    #[pyo3(get)]
-    iterations: Py<PyAny>,
-    /// (...): the status of each sample (see jointload.STATUS).
-    #[pyo3(get)]
-    status: Py<PyAny>,
+    iterations: Lazy,
+    status: Lazy,
     /// The joints whose torques the muscles meet.
     #[pyo3(get)]
     joints: Py<PyTuple>,
@@ -237,6 +312,23 @@ pub struct PyStaticOptimization {
 
 #[pymethods]
 impl PyStaticOptimization {
+    /// (...): the solver's iterations for each sample (int64).
+    #[getter]
+    fn iterations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.iterations.get(py, |codes| codes.call_method1("astype", ("int64",)))
+    }
+
+    /// (...): the status of each sample, by name: "optimal", "infeasible", "max_iterations"
+    /// or "non_finite_input" (see jointload.STATUS). Made from the solver's codes when first
+    /// read.
+    #[getter]
+    fn status<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.status.get(py, |codes| {
+            let names = crate::arrays::numpy(py)?.call_method1("array", (PyTuple::new(py, STATUS)?,))?;
+            names.get_item(codes.call_method1("astype", ("int64",))?)
+        })
+    }
+
     /// The batch shape (theta's leading shape).
     #[getter]
     fn batch_shape<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
@@ -255,8 +347,8 @@ impl PyStaticOptimization {
             s.reserve_torque.clone_ref(py),
             s.joint_torque.clone_ref(py),
             s.objective.clone_ref(py),
-            s.iterations.clone_ref(py),
-            s.status.clone_ref(py),
+            Self::iterations(s, py)?,
+            Self::status(s, py)?,
         )
             .into_pyobject(py)?;
         Ok((slf.get_type().getattr("_from_state")?, state))
@@ -295,8 +387,8 @@ impl PyStaticOptimization {
             reserve_torque: state_array(reserve_torque, "reserve_torque", &n)?,
             joint_torque: state_array(joint_torque, "joint_torque", &n)?,
             objective: state_array(objective, "objective", &batch)?,
-            iterations: state_other(iterations, "iterations", 'i', &batch)?,
-            status: state_other(status, "status", 'U', &batch)?,
+            iterations: Lazy::given(py, state_other(iterations, "iterations", 'i', &batch)?),
+            status: Lazy::given(py, state_other(status, "status", 'U', &batch)?),
             joints: PyTuple::new(py, &joints)?.unbind(),
             batch,
         })

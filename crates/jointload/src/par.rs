@@ -5,10 +5,9 @@
 //! nothing of the physics: it cuts the [`Buffers`] into chunks by the registry's per-sample
 //! sizes, runs the kernel on the threads the [`Parallelism`] asks for (the calling thread for
 //! small batches) in a pool of its own ([`pool`]: never rayon's global one, so that a
-//! forked child works), with one scratch per work split (rayon's `map_init`), and reports the error of the earliest sample
-//! when several chunks fail. Parallelism is explicit: `Sequential` never touches a pool.
-
-use rayon::prelude::*;
+//! forked child works), each thread taking the next chunk in turn with one scratch of its
+//! own, and reports the error of the earliest sample when several chunks fail. Parallelism is
+//! explicit: `Sequential` never touches a pool.
 
 use crate::error::{earliest, Error, Result};
 use crate::inputs::Parallelism;
@@ -94,13 +93,21 @@ pub fn set_interrupt_check(check: fn() -> bool) -> bool {
 /// How long a part of a batch runs between two interrupt checks, at most about.
 const PART: std::time::Duration = std::time::Duration::from_millis(50);
 
+/// The first wait of the calling thread between two interrupt checks of a threaded batch;
+/// the waits double up to [`PART`].
+const FIRST_WAIT: std::time::Duration = std::time::Duration::from_millis(1);
+
 /// Run `kernel` over samples `0..n_samples` in chunks of `chunk` samples (a multiple of the
 /// SIMD block), writing `out`, whose buffers the caller has checked hold `n_samples` samples
 /// of the sizes `dims` gives.
 ///
-/// A batch of more than one chunk runs in parts of whole chunks, in order, each on the
-/// threads asked for; between parts the registered interrupt check (if any) is made. An
-/// interrupted batch has written every sample before the part it stopped at
+/// On one thread, a batch of more than one chunk runs in parts of whole chunks, in order;
+/// between parts the registered interrupt check (if any) is made. On several threads, each
+/// thread takes the next chunk not yet taken, in order, until none is left: no thread waits
+/// for another before the end, so an uneven chunk costs at most one chunk's time. The calling
+/// thread waits meanwhile, making the interrupt check at growing intervals (1 ms, doubling
+/// to 50 ms); on an interrupt no chunk is taken any more and those taken are finished. Either
+/// way an interrupted batch has written every sample before the point it stopped at
 /// ([`Error::Interrupted`] says how many) and none after.
 pub fn run<S, K>(
     n_samples: usize,
@@ -120,39 +127,20 @@ where
         let mut sc = scratch();
         return kernel(&mut sc, 0, n_samples, out);
     }
-    let pool = if threads > 1 { Some(pool(threads)?) } else { None };
-    let mut sequential = None;
+    if threads > 1 {
+        return run_threaded(n_samples, chunk, threads, check, dims, out, scratch, kernel);
+    }
+    let mut sc = scratch();
     let mut first = Ok(());
     let mut rest = out;
     let mut start = 0;
-    // Parts start at one chunk per thread and grow until one takes about PART.
-    let mut part = chunk * threads;
+    // Parts start at one chunk and grow until one takes about PART.
+    let mut part = chunk;
     while start < n_samples {
         let len = part.min(n_samples - start);
         let (head, tail) = rest.split_front(len, dims);
         let began = std::time::Instant::now();
-        let r = match &pool {
-            None => kernel(sequential.get_or_insert_with(&scratch), start, start + len, head),
-            Some(p) => {
-                let mut chunks = Vec::with_capacity(len.div_ceil(chunk));
-                let mut buffers = head;
-                let mut s = start;
-                while s < start + len {
-                    let l = chunk.min(start + len - s);
-                    let (h, t) = buffers.split_front(l, dims);
-                    chunks.push((s, l, h));
-                    buffers = t;
-                    s += l;
-                }
-                p.install(|| {
-                    chunks
-                        .into_par_iter()
-                        .map_init(&scratch, |sc, (s, l, o)| kernel(sc, s, s + l, o))
-                        .reduce(|| Ok(()), earliest)
-                })
-            }
-        };
-        first = earliest(first, r);
+        first = earliest(first, kernel(&mut sc, start, start + len, head));
         start += len;
         rest = tail;
         if start < n_samples {
@@ -164,13 +152,112 @@ where
             let took = began.elapsed();
             if took < PART / 2 {
                 part *= 2;
-            } else if took > PART * 2 && part > chunk * threads {
+            } else if took > PART * 2 && part > chunk {
                 part /= 2;
             }
         }
     }
     first
 }
+
+/// A chunk of a threaded batch: its buffers until a thread takes them, then its result.
+struct Slot<'a> {
+    out: Option<Buffers<'a>>,
+    result: Result<()>,
+}
+
+/// [`run`] on `threads` threads of a pool: each takes the next chunk (an atomic counter, so
+/// chunks are taken in order) until none is left or an interrupt stops the taking.
+#[allow(clippy::too_many_arguments)] // run's arguments, with its thread count and check
+fn run_threaded<S, K>(
+    n_samples: usize,
+    chunk: usize,
+    threads: usize,
+    check: Option<fn() -> bool>,
+    dims: &Dims,
+    out: Buffers<'_>,
+    scratch: impl Fn() -> S + Sync,
+    kernel: K,
+) -> Result<()>
+where
+    K: Fn(&mut S, usize, usize, Buffers<'_>) -> Result<()> + Sync,
+{
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use std::sync::{Condvar, Mutex};
+    let pool = pool(threads)?;
+    let n_chunks = n_samples.div_ceil(chunk);
+    let mut slots = Vec::with_capacity(n_chunks);
+    let mut rest = out;
+    for c in 0..n_chunks {
+        let (head, tail) = rest.split_front(chunk.min(n_samples - c * chunk), dims);
+        slots.push(Mutex::new(Slot { out: Some(head), result: Ok(()) }));
+        rest = tail;
+    }
+    let next = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let workers = threads.min(n_chunks);
+    let finished = (Mutex::new(0usize), Condvar::new());
+    let mut interrupted = false;
+    pool.in_place_scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|_| {
+                let _finished = Finished(&finished);
+                let mut sc = scratch();
+                while !stop.load(Ordering::Relaxed) {
+                    let c = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(slot) = slots.get(c) else { break };
+                    let mut slot = slot.lock().unwrap_or_else(|e| e.into_inner());
+                    if let Some(o) = slot.out.take() {
+                        let s = c * chunk;
+                        slot.result = kernel(&mut sc, s, (s + chunk).min(n_samples), o);
+                    }
+                }
+            });
+        }
+        if let Some(check) = check {
+            let (count, cv) = &finished;
+            let mut wait = FIRST_WAIT;
+            let mut done = count.lock().unwrap_or_else(|e| e.into_inner());
+            while *done < workers {
+                done = cv.wait_timeout(done, wait).unwrap_or_else(|e| e.into_inner()).0;
+                if *done < workers {
+                    drop(done);
+                    if check() {
+                        stop.store(true, Ordering::Relaxed);
+                        interrupted = true;
+                        return;
+                    }
+                    wait = (wait * 2).min(PART);
+                    done = count.lock().unwrap_or_else(|e| e.into_inner());
+                }
+            }
+        }
+    });
+    // Every chunk taken has been run, and chunks are taken in order: the first `taken` are
+    // written and no other.
+    let taken = next.load(Ordering::Relaxed).min(n_chunks);
+    if interrupted {
+        return Err(Error::Interrupted { completed: (taken * chunk).min(n_samples) });
+    }
+    let mut first = Ok(());
+    for slot in slots {
+        first = earliest(first, slot.into_inner().unwrap_or_else(|e| e.into_inner()).result);
+    }
+    first
+}
+
+/// Counts a worker of [`run_threaded`] as finished when it ends, by returning or by a panic
+/// (which the pool passes on to the caller once every worker has ended).
+struct Finished<'a>(&'a (std::sync::Mutex<usize>, std::sync::Condvar));
+
+impl Drop for Finished<'_> {
+    fn drop(&mut self) {
+        let (count, cv) = self.0;
+        *count.lock().unwrap_or_else(|e| e.into_inner()) += 1;
+        cv.notify_one();
+    }
+}
+
 /// Check a public kernel call on a validated batch of `n_samples`: the sample range and the
 /// scratch's chain (`scratch_links` against `n`).
 pub(crate) fn check_range(n_samples: usize, start: usize, end: usize, scratch_links: usize, n: usize) -> Result<()> {
