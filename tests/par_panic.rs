@@ -1,12 +1,14 @@
-//! A kernel that panics on a worker thread while the calling thread is making interrupt
-//! checks: the panic reaches the caller (it does not wait for the worker forever), and the
-//! pool serves the next batch. (Its own test binary: the interrupt check is process-wide.)
+//! The threaded driver with an interrupt check registered: a kernel that panics on a worker
+//! thread reaches the caller (who does not wait for the worker forever) without the rest of
+//! the batch being run first, and the pool serves the next batch; batches started from
+//! inside threads of the pool complete. (Its own test binary: the check is process-wide.)
 
-use std::sync::mpsc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{mpsc, Mutex};
 use std::time::Duration;
 
 use jointload::outputs::{Buffers, Dims, Output};
-use jointload::par::{run, set_interrupt_check};
+use jointload::par::{available_cpus, run, set_interrupt_check};
 use jointload::Parallelism;
 use jointload_suite::seeded_case;
 
@@ -16,11 +18,25 @@ fn never() -> bool {
 
 #[test]
 fn a_panic_on_a_worker_reaches_the_caller_and_the_pool_goes_on() {
-    assert!(set_interrupt_check(never));
+    if available_cpus() < 2 {
+        eprintln!("one CPU: batches run on the calling thread, and this test has nothing to check");
+        return;
+    }
+    let _ = set_interrupt_check(never);
+    // The panic hook runs before the panic unwinds, and with RUST_BACKTRACE set it takes
+    // longer than the batch (resolving the backtrace): keep it quiet for the one panic made
+    // here, so that what is measured is the driver's stopping.
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if info.payload_as_str() != Some("chunk 100 fails") {
+            hook(info)
+        }
+    }));
     let case = seeded_case(2, 8, false, 1);
     let dims = Dims::of(&case.chain);
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {
+        let ran = AtomicUsize::new(0);
         let n_samples = 64 * 1024;
         let mut out = vec![0.0; n_samples * 2];
         let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -35,15 +51,20 @@ fn a_panic_on_a_worker_reaches_the_caller_and_the_pool_goes_on() {
                 |_, start, _, _| {
                     // Slow enough that the caller makes its checks, then one chunk panics.
                     std::thread::sleep(Duration::from_micros(200));
+                    ran.fetch_add(1, Ordering::Relaxed);
                     assert!(start != 100 * 256, "chunk 100 fails");
                     Ok(())
                 },
             )
         }));
-        let _ = tx.send(outcome.is_err());
+        let _ = tx.send((outcome.is_err(), ran.load(Ordering::Relaxed)));
     });
-    let panicked = rx.recv_timeout(Duration::from_secs(20)).expect("the caller waits for the panicked worker forever");
+    let (panicked, ran) =
+        rx.recv_timeout(Duration::from_secs(20)).expect("the caller waits for the panicked worker forever");
     assert!(panicked, "the panic was lost");
+    // The other thread stops taking chunks once the panic unwinds: it does not go on through
+    // the 155 chunks left.
+    assert!(ran < 140, "{ran} of 256 chunks ran though chunk 100 panicked");
     // The kept pool still runs batches.
     let mut out = vec![0.0; 4096 * 2];
     let buffers = Buffers::new().with(Output::JointTorque, &mut out);
@@ -65,4 +86,54 @@ fn a_panic_on_a_worker_reaches_the_caller_and_the_pool_goes_on() {
     )
     .unwrap();
     assert!(out.iter().enumerate().all(|(i, &x)| x == i as f64));
+}
+
+/// Threaded batches started from every thread of the kept pool at once (a parallel loop over
+/// trials, each a threaded batch) complete: the threads help run the inner chunks instead of
+/// all waiting for them.
+#[test]
+fn batches_started_inside_the_pool_complete() {
+    if available_cpus() < 2 {
+        eprintln!("one CPU: nothing to check");
+        return;
+    }
+    let _ = set_interrupt_check(never);
+    let case = seeded_case(2, 8, false, 1);
+    let dims = Dims::of(&case.chain);
+    let pool = jointload::par::pool(available_cpus()).unwrap();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let sums = Mutex::new(vec![0.0; 8]);
+        pool.scope(|s| {
+            for trial in 0..8 {
+                let (sums, dims) = (&sums, &dims);
+                s.spawn(move |_| {
+                    let mut out = vec![0.0; 8192 * 2];
+                    let buffers = Buffers::new().with(Output::JointTorque, &mut out);
+                    run(
+                        8192,
+                        256,
+                        Parallelism::Threads(2),
+                        dims,
+                        buffers,
+                        || (),
+                        |_, start, _, mut o| {
+                            std::thread::sleep(Duration::from_micros(100));
+                            o.get_mut(Output::JointTorque).unwrap().fill((trial + start) as f64);
+                            Ok(())
+                        },
+                    )
+                    .unwrap();
+                    sums.lock().unwrap()[trial] = out.iter().sum();
+                });
+            }
+        });
+        let _ = tx.send(sums.into_inner().unwrap());
+    });
+    let sums = rx.recv_timeout(Duration::from_secs(20)).expect("the batches started inside the pool never end");
+    // Chunk c of a trial holds trial + 256 c in each of its 512 values.
+    for (trial, s) in sums.iter().enumerate() {
+        let want: f64 = (0..32).map(|c| 512.0 * (trial + 256 * c) as f64).sum();
+        assert_eq!(*s, want, "trial {trial}");
+    }
 }

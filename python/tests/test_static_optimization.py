@@ -271,3 +271,25 @@ def test_out_errors_name_the_array() -> None:
     frozen.flags.writeable = False
     with pytest.raises(jl.InputError, match=r'^out\["objective"\]: .*read-only'):
         chain.static_optimization(*args, out={"objective": frozen}, **kw)
+
+
+def test_status_and_iterations_are_made_once_and_pickle_unread() -> None:
+    import copy
+    import pickle
+
+    chain, args, kw, shapes = so_out_case()
+    so = chain.static_optimization(*args, **kw)
+    # Pickled before status or iterations were ever read: the state makes them.
+    again = pickle.loads(pickle.dumps(so))
+    assert again.status.tolist() == so.status.tolist() and again.status[1, 33] == "non_finite_input"
+    assert again.iterations.dtype == np.int64 and again.iterations.tobytes() == so.iterations.tobytes()
+    # Made once, then the same read-only array at every read.
+    assert so.status is so.status and so.iterations is so.iterations
+    assert not so.status.flags.writeable and not so.iterations.flags.writeable
+    # A copy of a result written into out= arrays leaves those arrays the caller's (writeable).
+    bufs = {name: np.empty(shapes[name]) for name in SO_OUT}
+    res = chain.static_optimization(*args, out=bufs, **kw)
+    twin = copy.copy(res)
+    assert all(bufs[name].flags.writeable for name in SO_OUT)
+    assert np.shares_memory(twin.muscle_forces, bufs["muscle_forces"]) and not twin.muscle_forces.flags.writeable
+    chain.static_optimization(*args, out=bufs, **kw)  # the arrays can still be written

@@ -43,7 +43,8 @@ thread_local! {
 }
 
 /// The core's interrupt check (registered at import): runs Python's signal handlers, on the
-/// thread that started the batch, between parts of a long batch; a handler that raises
+/// thread that started the batch, while a long batch runs (between its parts on one thread,
+/// every 50 ms at most while several threads work); a handler that raises
 /// (Ctrl-C: KeyboardInterrupt) stops the batch, and that exception is raised once it has.
 pub fn interrupted() -> bool {
     Python::attach(|py| match py.check_signals() {

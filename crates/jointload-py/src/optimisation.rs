@@ -1,8 +1,8 @@
 //! Bindings of [`jointload::optimisation`]: `Chain.static_optimization` and its result.
 //!
 //! As for inverse dynamics: the inputs are converted and checked while attached, the outputs
-//! are numpy arrays of their final shape that the core writes while the interpreter is
-//! released, then made read-only. The arrays are not zeroed first (the core writes every value
+//! are numpy arrays of their final shape (or the caller's `out=` arrays) that the core writes
+//! while the interpreter is released; those made here are then made read-only. The arrays are not zeroed first (the core writes every value
 //! of every sample), and the status names and integer iteration counts are made from the
 //! core's codes when first read: the calling thread does no per-sample work that the threads
 //! could have done or that a caller may not need.
@@ -206,7 +206,9 @@ pub fn static_optimization<'py>(
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             let mut out = Buffers::new();
             for (&o, r) in STATIC_OPTIMIZATION.iter().zip(raw.iter_mut()) {
-                // SAFETY: the data of a distinct array created above, not yet shown to Python.
+                // SAFETY: each Raw is the data of a distinct array, created above or the caller's
+                // out= array borrowed for writing (see `Raw`), held alive by `arrays`, and
+                // sharing no memory with the inputs.
                 out.set(o, Some(unsafe { r.slice() }));
             }
             static_optimization_into(chain, &inputs, &settings, out)

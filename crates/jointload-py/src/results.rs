@@ -119,7 +119,13 @@ pub(crate) fn state_array(obj: &Bound<'_, PyAny>, argument: &str, expected: &[us
         )));
     }
     state_shape(argument, expected, array.shape())?;
-    Ok(freeze(array.clone()))
+    // copy.copy hands over the result's own arrays, which may be a caller's out= arrays: those
+    // stay writeable, and the rebuilt result holds a read-only view of them.
+    if crate::arrays::writeable(array) {
+        let view = array.call_method0("view")?.cast_into::<PyArrayDyn<f64>>().map_err(PyErr::from)?;
+        return Ok(freeze(view));
+    }
+    Ok(array.clone().unbind())
 }
 
 /// An array of another dtype (the integer iterations, the status names) of a pickled result's

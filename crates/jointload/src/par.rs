@@ -81,8 +81,9 @@ pub fn pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> {
 /// The check of [`set_interrupt_check`].
 static INTERRUPT: std::sync::OnceLock<fn() -> bool> = std::sync::OnceLock::new();
 
-/// Register, once per process, a check that a long batch makes between its parts (about
-/// every 50 ms of work, on the calling thread): when it returns `true` the batch stops with
+/// Register, once per process, a check that a long batch makes on the calling thread: on one
+/// thread between its parts (about every 50 ms of work), on several while the threads work
+/// (after 1, 2, 4 … ms, then every 50 ms). When it returns `true` the batch stops with
 /// [`Error::Interrupted`]. The Python bindings register one that runs Python's signal
 /// handlers, so that Ctrl-C interrupts a long call. Returns `false` if a check was already
 /// registered.
@@ -185,6 +186,11 @@ where
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     use std::sync::{Condvar, Mutex};
     let pool = pool(threads)?;
+    // Called from a thread of the pool itself (a batch inside a parallel loop on that pool):
+    // this thread must help run the chunks (rayon's wait at the end of the scope does), not
+    // wait for them, or every thread of the pool could end up waiting. Interrupt checks are
+    // then left to the outer caller.
+    let check = if pool.current_thread_index().is_some() { None } else { check };
     let n_chunks = n_samples.div_ceil(chunk);
     let mut slots = Vec::with_capacity(n_chunks);
     let mut rest = out;
@@ -201,7 +207,7 @@ where
     pool.in_place_scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|_| {
-                let _finished = Finished(&finished);
+                let _finished = Finished(&finished, &stop);
                 let mut sc = scratch();
                 while !stop.load(Ordering::Relaxed) {
                     let c = next.fetch_add(1, Ordering::Relaxed);
@@ -247,11 +253,16 @@ where
 }
 
 /// Counts a worker of [`run_threaded`] as finished when it ends, by returning or by a panic
-/// (which the pool passes on to the caller once every worker has ended).
-struct Finished<'a>(&'a (std::sync::Mutex<usize>, std::sync::Condvar));
+/// (which the pool passes on to the caller once every worker has ended); a panic also stops
+/// the other workers taking chunks, so that it reaches the caller without the rest of the
+/// batch being run first.
+struct Finished<'a>(&'a (std::sync::Mutex<usize>, std::sync::Condvar), &'a std::sync::atomic::AtomicBool);
 
 impl Drop for Finished<'_> {
     fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.1.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
         let (count, cv) = self.0;
         *count.lock().unwrap_or_else(|e| e.into_inner()) += 1;
         cv.notify_one();
