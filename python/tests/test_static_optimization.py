@@ -293,3 +293,29 @@ def test_status_and_iterations_are_made_once_and_pickle_unread() -> None:
     assert all(bufs[name].flags.writeable for name in SO_OUT)
     assert np.shares_memory(twin.muscle_forces, bufs["muscle_forces"]) and not twin.muscle_forces.flags.writeable
     chain.static_optimization(*args, out=bufs, **kw)  # the arrays can still be written
+
+
+def test_results_alive_together_keep_their_own_codes() -> None:
+    """The code buffers behind status and iterations are reused once a result has gone: a
+    result's codes are its own while it lives, whatever calls come after it."""
+    chain, args, kw, shapes = so_out_case()
+    theta, theta_dot, theta_ddot = (a.reshape(-1, a.shape[-1]) for a in args)
+
+    def run(bad: int, n: int):
+        th = theta[:n].copy()
+        th[:, 0] = np.where(np.isnan(th[:, 0]), 0.1, th[:, 0])
+        th[bad, 0] = np.nan
+        return chain.static_optimization(th, theta_dot[:n], theta_ddot[:n], **kw)
+
+    def bad_samples(so):
+        return np.flatnonzero(so.status != "optimal").tolist()
+
+    a = run(3, 1400)
+    b = run(5, 1400)
+    assert bad_samples(a) == [3] and bad_samples(b) == [5]
+    del a  # its buffers may serve the next calls
+    c = run(7, 300)
+    d = run(250, 1400)
+    assert bad_samples(c) == [7] and c.status.shape == (300,) and c.iterations.shape == (300,)
+    assert bad_samples(d) == [250] and bad_samples(b) == [5]
+    assert (b.iterations[[5]] == 0).all() and (c.iterations > 0).sum() == 299

@@ -243,6 +243,11 @@ impl Raw {
         Raw { ptr: a.data(), len: a.len() }
     }
 
+    /// Its first `len` values only (at most all of them).
+    pub(crate) fn first(self, len: usize) -> Raw {
+        Raw { ptr: self.ptr, len: len.min(self.len) }
+    }
+
     /// SAFETY: the array must be alive, C-contiguous, and not read or written elsewhere while
     /// the slice lives.
     pub(crate) unsafe fn slice<'a>(&mut self) -> &'a mut [f64] {

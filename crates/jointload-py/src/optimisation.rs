@@ -166,6 +166,7 @@ pub fn static_optimization<'py>(
     };
     let dims = Dims::of(chain);
     let hint = || "; split the batch".to_owned();
+    let samples: usize = batch.iter().product();
     // The core reads the inputs while it writes the outputs: no out= array may share their
     // memory (or another's).
     let mut claims = crate::out::Claims::new(
@@ -195,13 +196,29 @@ pub fn static_optimization<'py>(
                 owned.push(false);
                 arrays.push(array);
             }
+            None if CODES.contains(&o) => {
+                owned.push(true);
+                arrays.push(code_buffer(py, samples, o.name(), &hint)?);
+            }
             None => {
                 owned.push(true);
                 arrays.push(uninitialised(py, &o.shape(&batch, &dims), o.name(), &hint)?);
             }
         }
     }
-    let mut raw: Vec<Raw> = arrays.iter().map(Raw::of).collect();
+    // A code buffer may be longer than the batch: the core gets its first `samples` values.
+    let mut raw: Vec<Raw> = arrays
+        .iter()
+        .zip(&STATIC_OPTIMIZATION)
+        .map(|(a, o)| {
+            let r = Raw::of(a);
+            if CODES.contains(o) {
+                r.first(samples)
+            } else {
+                r
+            }
+        })
+        .collect();
     let result = py.detach(|| {
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             let mut out = Buffers::new();
@@ -220,6 +237,7 @@ pub fn static_optimization<'py>(
         Err(_) => return Err(internal_error()),
     }
     drop(written);
+    let code = |o: Output| arrays[STATIC_OPTIMIZATION.iter().position(|&x| x == o).unwrap_or(0)].clone().unbind();
     // The arrays made here become read-only; the caller's out= arrays stay as they were.
     let get = |o: Output| {
         let i = STATIC_OPTIMIZATION.iter().position(|&x| x == o).unwrap_or(0);
@@ -235,23 +253,63 @@ pub fn static_optimization<'py>(
         reserve_torque: get(Output::ReserveTorque),
         joint_torque: get(Output::JointTorque),
         objective: get(Output::Objective),
-        iterations: Lazy::from_core(get(Output::Iterations)),
-        status: Lazy::from_core(get(Output::Status)),
+        iterations: Lazy::from_core(code(Output::Iterations), samples, &batch),
+        status: Lazy::from_core(code(Output::Status), samples, &batch),
         joints: PyTuple::new(py, &joints)?.unbind(),
         batch,
     })
 }
 
-/// An array of the result made from the core's float64 codes when first read (and kept), or
-/// given whole (a result rebuilt from its pickle).
+/// The outputs whose float64 codes the result keeps, to make its integer iterations and
+/// status names from when first read.
+const CODES: [Output; 2] = [Output::Iterations, Output::Status];
+
+/// The code buffers of results that have gone, kept for the next call's codes. Memory fresh
+/// from the system costs more to first write than the solver's work on it (0.1–1.6 ms per MB
+/// on the benchmark machine: the writing threads' page faults), and the codes are otherwise
+/// the only fresh memory a call with out= touches; a loop over trials reuses them. Taken and
+/// given back only while attached to the interpreter, so a fork never finds the lock held.
+static SPARE: std::sync::Mutex<Vec<Py<PyArrayDyn<f64>>>> = std::sync::Mutex::new(Vec::new());
+
+/// The most bytes of code buffers kept, and the most buffers.
+const SPARE_BYTES: usize = 256 << 20;
+const SPARE_COUNT: usize = 8;
+
+/// A 1-D float64 buffer of at least `len` values, whatever they are (the core writes the
+/// first `len`): the shortest one kept that is long enough, or a new one.
+fn code_buffer<'py>(
+    py: Python<'py>,
+    len: usize,
+    what: &str,
+    hint: &dyn Fn() -> String,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let taken = {
+        let mut spare = SPARE.lock().unwrap_or_else(|e| e.into_inner());
+        let fits = spare
+            .iter()
+            .enumerate()
+            .filter(|(_, a)| a.bind(py).len() >= len)
+            .min_by_key(|(_, a)| a.bind(py).len())
+            .map(|(i, _)| i);
+        fits.map(|i| spare.swap_remove(i))
+    };
+    match taken {
+        Some(a) => Ok(a.into_bound(py)),
+        None => uninitialised(py, &[len], what, hint),
+    }
+}
+
+/// An array of the result made from the core's float64 codes (the first `len` values of a
+/// code buffer, in the batch's shape) when first read, and kept; or given whole (a result
+/// rebuilt from its pickle). The code buffer goes back to [`SPARE`] with the result.
 struct Lazy {
-    codes: Option<Py<PyArrayDyn<f64>>>,
+    codes: Option<(Py<PyArrayDyn<f64>>, usize, Vec<usize>)>,
     made: PyOnceLock<Py<PyAny>>,
 }
 
 impl Lazy {
-    fn from_core(codes: Py<PyArrayDyn<f64>>) -> Lazy {
-        Lazy { codes: Some(codes), made: PyOnceLock::new() }
+    fn from_core(codes: Py<PyArrayDyn<f64>>, len: usize, batch: &[usize]) -> Lazy {
+        Lazy { codes: Some((codes, len, batch.to_vec())), made: PyOnceLock::new() }
     }
 
     fn given(py: Python<'_>, array: Py<PyAny>) -> Lazy {
@@ -260,19 +318,39 @@ impl Lazy {
         Lazy { codes: None, made }
     }
 
-    /// The array, made by `make` from the codes on the first call.
+    /// The array, made by `make` from the codes (a new float64 array of the batch's shape) on
+    /// the first call.
     fn get<'py>(
         &self,
         py: Python<'py>,
         make: impl FnOnce(&Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let made = self.made.get_or_try_init(py, || {
-            let codes = self.codes.as_ref().ok_or_else(internal_error)?.bind(py).clone().into_any();
+            let (buffer, len, batch) = self.codes.as_ref().ok_or_else(internal_error)?;
+            let codes = buffer
+                .bind(py)
+                .get_item(pyo3::types::PySlice::new(py, 0, *len as isize, 1))?
+                .call_method1("reshape", (PyTuple::new(py, batch)?,))?;
             let array = make(&codes)?;
             array.getattr("flags")?.setattr("writeable", false)?;
             Ok::<_, PyErr>(array.unbind())
         })?;
         Ok(made.bind(py).clone())
+    }
+}
+
+impl Drop for Lazy {
+    fn drop(&mut self) {
+        let Some((buffer, _, _)) = self.codes.take() else { return };
+        // A result is dropped while attached (its deallocation, or a failed call).
+        Python::attach(|py| {
+            let bytes = |a: &Py<PyArrayDyn<f64>>| a.bind(py).len() * std::mem::size_of::<f64>();
+            let mut spare = SPARE.lock().unwrap_or_else(|e| e.into_inner());
+            let kept: usize = spare.iter().map(bytes).sum();
+            if spare.len() < SPARE_COUNT && kept + bytes(&buffer) <= SPARE_BYTES {
+                spare.push(buffer);
+            }
+        });
     }
 }
 
