@@ -33,7 +33,7 @@ use pyo3::exceptions::{PyAttributeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple, PyType};
 
-use crate::arrays::{freeze, internal_error, span, to_array, view, zeros, Raw};
+use crate::arrays::{freeze, internal_error, to_array, view, zeros, Raw};
 use crate::error::{invalid_option, to_py};
 use crate::inputs::{convert, Given};
 use crate::model::{type_name, PyChain};
@@ -162,21 +162,7 @@ pub fn inverse_dynamics<'py>(
     let mut owned = [true; COUNT];
     // The caller's out= arrays, borrowed for writing until the core is done with them.
     let mut written: Vec<PyReadwriteArrayDyn<'py, f64>> = Vec::new();
-    let mut claims = crate::out::Claims::new(
-        [
-            ("theta", Some(inputs.theta)),
-            ("theta_dot", Some(inputs.theta_dot)),
-            ("theta_ddot", inputs.theta_ddot),
-            ("muscle_forces", inputs.muscle_forces),
-            ("contact_forces", inputs.contact_forces),
-            ("contact_points", inputs.contact_points),
-            ("contact_moments", inputs.contact_moments),
-            ("base_acceleration", inputs.base_acceleration),
-        ]
-        .into_iter()
-        .filter_map(|(name, s)| s.map(|s| (name.to_owned(), span(s))))
-        .collect(),
-    );
+    let mut claims = crate::out::Claims::new(&inputs, &[]);
     for (i, &output) in INVERSE_DYNAMICS.iter().enumerate() {
         if !selected[i] {
             continue;

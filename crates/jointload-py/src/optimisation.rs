@@ -170,21 +170,8 @@ pub fn static_optimization<'py>(
     // The core reads the inputs while it writes the outputs: no out= array may share their
     // memory (or another's).
     let mut claims = crate::out::Claims::new(
-        [
-            ("theta", Some(inputs.theta)),
-            ("theta_dot", Some(inputs.theta_dot)),
-            ("theta_ddot", inputs.theta_ddot),
-            ("contact_forces", inputs.contact_forces),
-            ("contact_points", inputs.contact_points),
-            ("contact_moments", inputs.contact_moments),
-            ("base_acceleration", inputs.base_acceleration),
-            ("max_forces", max_slice),
-            ("weights", settings.weights),
-            ("moment_arms", settings.moment_arms),
-        ]
-        .into_iter()
-        .filter_map(|(name, s)| s.map(|s| (name.to_owned(), crate::arrays::span(s))))
-        .collect(),
+        &inputs,
+        &[("max_forces", max_slice), ("weights", settings.weights), ("moment_arms", settings.moment_arms)],
     );
     let mut written = Vec::new();
     let mut owned = Vec::new();

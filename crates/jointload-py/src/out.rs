@@ -94,8 +94,24 @@ pub(crate) struct Claims {
 }
 
 impl Claims {
-    /// The claims of a call whose inputs (by argument name) hold these byte ranges.
-    pub(crate) fn new(inputs: Vec<(String, Range<usize>)>) -> Claims {
+    /// The claims of a call that reads `inputs` and the further arrays `more` (by argument
+    /// name; None when not given).
+    pub(crate) fn new(inputs: &jointload::Inputs<'_>, more: &[(&str, Option<&[f64]>)]) -> Claims {
+        let read = [
+            ("theta", Some(inputs.theta)),
+            ("theta_dot", Some(inputs.theta_dot)),
+            ("theta_ddot", inputs.theta_ddot),
+            ("muscle_forces", inputs.muscle_forces),
+            ("contact_forces", inputs.contact_forces),
+            ("contact_points", inputs.contact_points),
+            ("contact_moments", inputs.contact_moments),
+            ("base_acceleration", inputs.base_acceleration),
+        ];
+        let inputs = read
+            .iter()
+            .chain(more)
+            .filter_map(|&(name, s)| s.map(|s| (name.to_owned(), crate::arrays::span(s))))
+            .collect();
         Claims { inputs, outs: Vec::new() }
     }
 
