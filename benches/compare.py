@@ -984,6 +984,40 @@ def first_touch_cost(mb: int = 64) -> tuple[float, float]:
     return fresh * 1e3 / mb, again * 1e3 / mb
 
 
+def stream_scaling(mb: int = 32, passes: int = 5) -> tuple[float, float]:
+    """(GB/s of one thread, two threads / one) for a pure memory stream: each thread reads a
+    third as much as it writes (about what static optimisation's 3 x 9 call moves per sample)
+    over arrays larger than the last-level cache, in numpy (which runs without the GIL).
+    What a kernel that moves memory can gain from a second thread on this machine."""
+    import threading
+
+    n = mb * (1 << 20) // 8
+    src = [np.ones(n // 3) for _ in range(2)]
+    dst = [np.empty(n) for _ in range(2)]
+    for d in dst:
+        d.fill(0.0)  # first-touched here, not in the timing
+
+    def sweep(i: int) -> None:
+        for _ in range(passes):
+            for part in range(3):
+                np.multiply(src[i], 1.0001, out=dst[i][part * (n // 3):(part + 1) * (n // 3)])
+
+    def timed(threads: int) -> float:
+        ts = [threading.Thread(target=sweep, args=(i,)) for i in range(threads)]
+        t0 = time.perf_counter()
+        for t in ts:
+            t.start()
+        for t in ts:
+            t.join()
+        return time.perf_counter() - t0
+
+    one = two = float("inf")
+    for _ in range(5):
+        one, two = min(one, timed(1)), min(two, timed(2))
+    gbs = passes * (n + n // 3) * 8 / one / 1e9
+    return gbs, 2 * one / two
+
+
 def static_optimization_section(args, jl, aff: Affinity) -> None:
     import quadprog  # type: ignore[import-untyped]
 
@@ -993,6 +1027,10 @@ def static_optimization_section(args, jl, aff: Affinity) -> None:
           f"{again:.2f} ms per MB. A call returning new arrays pays that for its outputs "
           "(216 bytes per sample on 3 × 9, 632 on 9 × 27); with out= it writes arrays reused from "
           "the call before.\n")
+    gbs, scaling = stream_scaling()
+    print(f"A memory stream (write 3 bytes for each byte read, 43 MB per pass) runs at {gbs:.1f} GB/s on one "
+          f"thread here, and two threads move {scaling:.2f}× as much per second: the ceiling of "
+          "two threads for a kernel bound by memory.\n")
     print("| chain | outputs | jointload, 1 thread | jointload, 2 threads | 2 threads / 1 | quadprog, one by one | quadprog / jointload | iterations (mean) | optimal |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for joints in (3, 9):

@@ -137,3 +137,50 @@ fn batches_started_inside_the_pool_complete() {
         assert_eq!(*s, want, "trial {trial}");
     }
 }
+
+/// The calling thread's affinity mask, as CPU numbers.
+fn mask() -> Vec<usize> {
+    // SAFETY: plain data, written by the kernel within the size given.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    assert_eq!(unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) }, 0);
+    (0..libc::CPU_SETSIZE as usize).filter(|&c| unsafe { libc::CPU_ISSET(c, &set) }).collect()
+}
+
+/// Restrict the calling thread to `cpus`.
+fn pin(cpus: &[usize]) {
+    // SAFETY: as in `mask`.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    for &c in cpus {
+        unsafe { libc::CPU_SET(c, &mut set) };
+    }
+    assert_eq!(unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) }, 0);
+}
+
+/// The CPU count follows the thread's affinity mask (std's answer is the oracle), although it
+/// is not asked of std on every call; and the kept pool follows the count: a pool kept at one
+/// default size is not handed out for another.
+#[test]
+fn the_cpu_count_and_the_kept_pool_follow_the_affinity_mask() {
+    let std_count = || std::thread::available_parallelism().unwrap().get();
+    let all = mask();
+    assert_eq!(available_cpus(), std_count());
+    if all.len() < 2 {
+        eprintln!("one CPU: the mask cannot be narrowed");
+        return;
+    }
+    let before = available_cpus();
+    // On its own thread, so that no other test's thread is pinned.
+    std::thread::spawn(move || {
+        let pool = jointload::par::pool(before).unwrap();
+        assert_eq!(pool.current_num_threads(), before);
+        pin(&all[..1]);
+        assert_eq!((available_cpus(), std_count()), (1, 1));
+        // The default size is now 1: the pool kept at the old size is not handed out.
+        assert_eq!(jointload::par::pool(1).unwrap().current_num_threads(), 1);
+        pin(&all);
+        assert_eq!(available_cpus(), before);
+        assert_eq!(jointload::par::pool(before).unwrap().current_num_threads(), before);
+    })
+    .join()
+    .unwrap();
+}

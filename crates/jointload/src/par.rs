@@ -13,10 +13,46 @@ use crate::error::{earliest, Error, Result};
 use crate::inputs::Parallelism;
 use crate::outputs::{Buffers, Dims};
 
-/// The number of logical CPUs this process may run on (its affinity mask and CPU quota
-/// taken into account), at least 1.
+/// The number of logical CPUs the calling thread may run on (its affinity mask and the CPU
+/// quota of its control group taken into account), at least 1: what
+/// `std::thread::available_parallelism` says.
+///
+/// That function reads the control group's files on every call, about 17 µs here (AMD EPYC,
+/// 2 cores): most of the time of a one-sample call with the default threads. So its answer is
+/// kept for as long as the affinity mask allows the same number of CPUs (one system call,
+/// well under a microsecond, to ask), and asked again when that number changes (after
+/// `os.sched_setaffinity` or `taskset`, say). A change of the quota alone is seen at the next
+/// change of the mask.
 pub fn available_cpus() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
+    use std::sync::atomic::{AtomicU64, Ordering};
+    // The affinity count (high half) and the answer for it (low half); 0 before the first.
+    static LAST: AtomicU64 = AtomicU64::new(0);
+    let ask = || std::thread::available_parallelism().map_or(1, |n| n.get());
+    let Some(mask) = affinity_count() else { return ask() };
+    let last = LAST.load(Ordering::Relaxed);
+    if last >> 32 == mask as u64 {
+        return (last & u64::from(u32::MAX)) as usize;
+    }
+    let n = ask();
+    LAST.store(((mask as u64) << 32) | n as u64, Ordering::Relaxed);
+    n
+}
+
+/// The number of CPUs in the calling thread's affinity mask, when the system says.
+#[cfg(target_os = "linux")]
+fn affinity_count() -> Option<usize> {
+    // SAFETY: `cpu_set_t` is plain data (all zeros is the empty set), and the kernel writes
+    // at most the size it is given.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    let r = unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) };
+    // More CPUs than the set holds (EINVAL), or any other failure: ask std.
+    let n = if r == 0 { unsafe { libc::CPU_COUNT(&set) } } else { 0 };
+    (1..=i32::from(u16::MAX)).contains(&n).then_some(n as usize)
+}
+
+#[cfg(not(target_os = "linux"))]
+fn affinity_count() -> Option<usize> {
+    None
 }
 
 /// The number of threads a parallelism setting runs on: more threads than logical CPUs do
@@ -70,7 +106,9 @@ pub fn pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> {
         std::mem::forget(kept.pool.take());
         kept.pid = pid;
     }
-    if let Some(p) = &kept.pool {
+    // A pool kept when the default size was another (before the affinity mask changed) is
+    // replaced.
+    if let Some(p) = kept.pool.as_ref().filter(|p| p.current_num_threads() == threads) {
         return Ok(p.clone());
     }
     let p = build()?;
