@@ -1025,7 +1025,7 @@ def static_optimization_section(args, jl, aff: Affinity) -> None:
     print("\n## Static optimisation (p = 2), ns per sample\n")
     print(f"Writing memory fresh from the system costs {fresh:.2f} ms per MB here, writing it again "
           f"{again:.2f} ms per MB. A call returning new arrays pays that for its outputs "
-          "(216 bytes per sample on 3 × 9, 632 on 9 × 27); with out= it writes arrays reused from "
+          "(216 bytes per sample on 3 × 9, 600 on 9 × 27); with out= it writes arrays reused from "
           "the call before.\n")
     gbs, scaling = stream_scaling()
     print(f"A memory stream (write 3 bytes for each byte read, 43 MB per pass) runs at {gbs:.1f} GB/s on one "
