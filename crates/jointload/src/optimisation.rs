@@ -25,11 +25,16 @@
 //! method: once the set of muscles at their bounds is the optimal one, one Newton step lands
 //! on the optimum exactly (the equality residual is then rounding only); for other p > 1 it
 //! converges superlinearly. A sample is optimal when the residual is within 1e-12 of the
-//! largest term of A x, or within 1e-11 once a Newton step no longer changes λ (x_i comes
-//! from s_i = (Aᵀλ)_i, a sum that can cancel, times a curvature that can be large: that is
-//! the rounding floor). When a full step overshoots, the quadratic terms make the dual
-//! piecewise quadratic along it and the step length is its exact maximiser, found from the
-//! breakpoints; otherwise the step is halved.
+//! largest term of A x, or within 1e-11 once a Newton step (or any step the line search
+//! can take) no longer changes λ (x_i comes from s_i = (Aᵀλ)_i, a sum that can cancel, times
+//! a curvature that can be large: that is the rounding floor). For the quadratic terms, a
+//! residual over 1e-13 of the largest term is taken as the sign of an ill-conditioned
+//! active set, and that set's exact solution (`polish`) replaces the iterate when it meets
+//! the KKT conditions: found by the property tests, two muscles with the same moment arms
+//! and curvatures of 1e6 had left 1.0e-9 N·m, where the exact solution leaves 8e-13. When
+//! a full step overshoots, the quadratic terms make the dual piecewise quadratic along it and
+//! the step length is its exact maximiser, found from the breakpoints; otherwise the step is
+//! halved.
 //!
 //! Along a trajectory, for the quadratic terms, each sample first tries the previous sample's
 //! active set: one J × J solve and one pass over A, accepted when x(λ) at its multipliers
@@ -869,6 +874,12 @@ fn newton<const J: usize>(
     }
     for it in 0..=MAX_ITERATIONS {
         if res <= 1e-12 * size {
+            // Well above the rounding of A x (an ill-conditioned active set, whose large
+            // curvatures magnify the rounding of λ): the exact solution of the active set
+            // usually is not.
+            if qp.quadratic && res > 1e-13 * size && polish::<J>(qp, lambda, w) {
+                return (Status::Optimal, it + 1);
+            }
             return (Status::Optimal, it);
         }
         if it == MAX_ITERATIONS {
@@ -919,7 +930,17 @@ fn newton<const J: usize>(
             accepted = line_search::<J>(qp, lambda, w, &mut q, &mut res, &mut size);
         }
         if !accepted {
-            // No ascent left at the precision of the dual.
+            // No ascent left at the precision of the dual. For the quadratic terms the exact
+            // optimum of the active set may still be found; failing that, with the residual
+            // at its rounding floor (as above: an ill-conditioned set, whose large curvatures
+            // magnify the rounding of s_i, can keep it just over 1e-12 of the largest term),
+            // λ is optimal.
+            if qp.quadratic && res <= 1e-6 * size && polish::<J>(qp, lambda, w) {
+                return (Status::Optimal, it + 1);
+            }
+            if res <= 1e-11 * size {
+                return (Status::Optimal, it + 1);
+            }
             let infeasible = qp.certifies_infeasible::<J>(&w.g);
             return (if infeasible { Status::Infeasible } else { Status::MaxIterations }, it + 1);
         }
@@ -1065,7 +1086,10 @@ fn line_search<const J: usize>(
         // differ by less than their rounding, and only the residual still tells a better
         // point from a worse one.
         let shrinks = attempt == 0 && qt >= *q - 64.0 * f64::EPSILON * q.abs().max(qt.abs()) && rt <= 0.5 * *res;
-        if shrinks || qt >= *q + 1e-4 * t * slope {
+        // A step too short to change λ in floating point is no step: accepting it would
+        // repeat the same iteration until the limit.
+        let moved = w.trial[..j] != lambda[..j];
+        if moved && (shrinks || qt >= *q + 1e-4 * t * slope) {
             lambda[..j].copy_from_slice(&w.trial[..j]);
             std::mem::swap(&mut w.g, &mut w.gt);
             (*q, *res, *size) = (qt, rt, st);
