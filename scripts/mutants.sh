@@ -4,7 +4,7 @@
 # driver) is mutated in turn and the workspace's Rust tests must catch each mutant.
 # paper.rs is left out: it is the tests' oracle, not code the results come from.
 #
-#   bash scripts/mutants.sh                       # everything (about 2,800 mutants: many hours on 2 cores)
+#   bash scripts/mutants.sh                       # everything (about 3,100 mutants: many hours on 2 cores)
 #   bash scripts/mutants.sh --shard 3/16          # one part of 16 (run the parts on several machines)
 #   bash scripts/mutants.sh -f crates/jointload/src/frames.rs   # one file
 #
@@ -18,6 +18,13 @@ command -v cargo-mutants >/dev/null || cargo install cargo-mutants --locked
 # without debug info, and with lld when it is installed, that takes about 13 s here instead of
 # 27 s (2-core machine, one function body changed in model.rs).
 export CARGO_PROFILE_DEV_DEBUG=0 CARGO_PROFILE_TEST_DEBUG=0
+# The property tests' cases: the same for every mutant (and for the unmutated baseline, which
+# must pass them), and nothing written to the proptest-regressions files. cargo-mutants builds
+# every mutant in one copy of the tree, so a failing case saved for one mutant would be
+# replayed against all the later ones; a saved case that fails the unmutated code too (a
+# tolerance a random case can cross) then marks every later mutant caught. That happened
+# in the runs of 2026-12-23/24, whose counts are void.
+export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261224}" PROPTEST_DISABLE_FAILURE_PERSISTENCE=1
 if command -v ld.lld >/dev/null; then
     export RUSTFLAGS="${RUSTFLAGS:-} -C link-arg=-fuse-ld=lld"
 fi

@@ -158,7 +158,7 @@ proptest! {
                     length(&q)
                 };
                 let d1 = |h: f64| (turned(h) - turned(-h)) / (2.0 * h);
-                let dl = (4.0 * d1(1e-4) - d1(2e-4)) / 3.0;
+                let dl = (4.0 * d1(2e-5) - d1(4e-5)) / 3.0;
                 let got = r[(k - 1) * nm + mi];
                 prop_assert!((got + dl).abs() <= 1e-7, "R[{},{}] = {} vs {}", k, mi, got, -dl);
                 if !mu.spans(k) {

@@ -229,6 +229,13 @@ fn part(v: &[f64], s: usize, row: usize, rows: usize, si: usize, ns: usize, widt
     v[at..at + width].to_vec()
 }
 
+/// How much larger than the applied loads (under 1 kN in these cases) the constraint forces
+/// `lambda` are, at least 1: the factor by which the rounding of an acceleration obtained
+/// through them (M⁻¹ (Q − Gᵀλ), a difference of terms that much larger than itself) grows.
+fn cancellation(lambda: &[f64]) -> f64 {
+    (lambda.iter().fold(0.0f64, |a, b| a.max(b.abs())) / 1e3).max(1.0)
+}
+
 /// Check the parts of one sample sum to its totals.
 fn check_sums(r: &Induced, n: usize, s: usize) -> Result<(), TestCaseError> {
     let (ns, nj, nk) = (r.sources.len(), r.joints.len(), r.constraints.len());
@@ -242,10 +249,22 @@ fn check_sums(r: &Induced, n: usize, s: usize) -> Result<(), TestCaseError> {
         }
         (total, size)
     };
+    // A source's θ̈ is M⁻¹ (Q − Gᵀλ): with constraint forces far over the applied loads (a
+    // near-singular constraint; the loads here are under 1 kN) it is a difference of terms
+    // that much larger than itself, and its rounding grows by as much. (Found by the property
+    // test: forces of 2e5 N left a sum 1.2e-10 off a θ̈ of 0.15 rad/s².)
+    let per = nk * ns * 2;
+    let cancel = cancellation(&r.constraint_force_contributions[s * per..(s + 1) * per]);
     for i in 0..n {
         let (t, size) = sum(&r.theta_ddot_contributions, n, 1, i, 0);
         let want = r.theta_ddot[s * n + i];
-        prop_assert!((t - want).abs() <= 1e-10 * size.max(want.abs()).max(1.0), "θ̈_{}: {} vs {}", i + 1, t, want);
+        prop_assert!(
+            (t - want).abs() <= 1e-10 * cancel * size.max(want.abs()).max(1.0),
+            "θ̈_{}: {} vs {}",
+            i + 1,
+            t,
+            want
+        );
     }
     for jj in 0..nj {
         for w in 0..2 {
@@ -405,7 +424,7 @@ proptest! {
             for &c in &constraints {
                 let a = point_acceleration(ch, &x.th, &x.thd, thdd, ch.contact_bodies()[c], x.point(ch, c));
                 for w in 0..2 {
-                    prop_assert!((a[w] + x.base[w]).abs() <= 1e-10 * size, "a_P + a_base = {:?}", [a[0] + x.base[0], a[1] + x.base[1]]);
+                    prop_assert!((a[w] + x.base[w]).abs() <= 1e-10 * size * cancellation(lambda), "a_P + a_base = {:?}", [a[0] + x.base[0], a[1] + x.base[1]]);
                 }
             }
             let id = id_with_reactions(ch, &x, thdd, &constraints, lambda);
@@ -427,7 +446,7 @@ proptest! {
                 for &c in &constraints {
                     let a = point_acceleration(&ch1, &y.th, &y.thd, &got, ch.contact_bodies()[c], x.point(ch, c));
                     for w in 0..2 {
-                        prop_assert!((a[w] + y.base[w]).abs() <= 1e-10 * size, "{:?}: a_P + a_base = {:?}", source.label(ch), a);
+                        prop_assert!((a[w] + y.base[w]).abs() <= 1e-10 * size * cancellation(&lam), "{:?}: a_P + a_base = {:?}", source.label(ch), a);
                     }
                 }
                 let id = id_with_reactions(&ch1, &y, &got, &constraints, &lam);
