@@ -184,3 +184,16 @@ fn the_cpu_count_and_the_kept_pool_follow_the_affinity_mask() {
     .join()
     .unwrap();
 }
+
+/// The pool of the default size is kept between calls (the same pool each time); a pool of
+/// another size is started for its call and not kept.
+#[test]
+fn only_the_default_pool_is_kept() {
+    let default = available_cpus();
+    let (a, b) = (jointload::par::pool(default).unwrap(), jointload::par::pool(default).unwrap());
+    assert!(std::sync::Arc::ptr_eq(&a, &b), "the default pool was started again");
+    let other = default + 1;
+    let (c, d) = (jointload::par::pool(other).unwrap(), jointload::par::pool(other).unwrap());
+    assert!(!std::sync::Arc::ptr_eq(&c, &d), "a pool of another size was kept");
+    assert_eq!(c.current_num_threads(), other);
+}
