@@ -8,6 +8,7 @@
 #   bash scripts/mutants.sh --shard 3/16          # one part of 16 (run the parts on several machines)
 #   bash scripts/mutants.sh -f crates/jointload/src/frames.rs   # one file
 #
+# MUTANTS_SKIP_BASELINE=1 skips the unmutated run of the suite made first (see below).
 # Results go to mutants.out/ (caught.txt, missed.txt, timeout.txt, unviable.txt). Mutants that
 # cannot change any output are listed, with the reason, in scripts/mutants-equivalent.txt; the
 # score is caught / (caught + missed - equivalent).
@@ -27,6 +28,14 @@ export CARGO_PROFILE_DEV_DEBUG=0 CARGO_PROFILE_TEST_DEBUG=0
 export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261224}" PROPTEST_DISABLE_FAILURE_PERSISTENCE=1
 if command -v ld.lld >/dev/null; then
     export RUSTFLAGS="${RUSTFLAGS:-} -C link-arg=-fuse-ld=lld"
+fi
+# cargo-mutants' own baseline (the unmutated tree) runs only the mutated package's tests, not
+# the suite's: a suite test that fails unmutated would then "catch" every mutant. So the suite
+# is run here first, with the same cases, and the run stops if it fails.
+if [ -z "${MUTANTS_SKIP_BASELINE:-}" ]; then
+    echo "baseline: the workspace's Rust tests, unmutated" >&2
+    CARGO_TARGET_DIR=target/mutants-baseline cargo test -q --package jointload --package jointload-suite \
+        || { echo "the unmutated tree fails its tests: no mutant can be judged" >&2; exit 1; }
 fi
 cargo mutants --package jointload \
     --test-package jointload --test-package jointload-suite \

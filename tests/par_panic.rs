@@ -197,3 +197,31 @@ fn only_the_default_pool_is_kept() {
     assert!(!std::sync::Arc::ptr_eq(&c, &d), "a pool of another size was kept");
     assert_eq!(c.current_num_threads(), other);
 }
+
+/// With an interrupt check registered, a batch on one thread still runs on the calling thread
+/// only, in parts (the pool is for batches on several threads).
+#[test]
+fn a_batch_on_one_thread_runs_on_the_calling_thread() {
+    let _ = set_interrupt_check(never);
+    let me = std::thread::current().id();
+    for parallelism in [Parallelism::Sequential, Parallelism::Threads(1)] {
+        let seen = Mutex::new(Vec::new());
+        run(
+            4096,
+            16,
+            parallelism,
+            &Dims::default(),
+            Buffers::new(),
+            || (),
+            |_, start, end, _| {
+                seen.lock().unwrap().push((std::thread::current().id(), start, end));
+                Ok(())
+            },
+        )
+        .unwrap();
+        let seen = seen.into_inner().unwrap();
+        assert!(seen.len() > 1, "{parallelism:?}: one part, so no check was made");
+        assert!(seen.iter().all(|&(id, ..)| id == me), "{parallelism:?}: a part ran on another thread");
+        assert_eq!((seen[0].1, seen.last().unwrap().2), (0, 4096));
+    }
+}
