@@ -153,3 +153,34 @@ fn parts_shrink_when_slow_and_keep_their_size_in_between() {
     assert_eq!(seen[1].end - seen[1].start, chunk, "one slow chunk is not split further");
     assert!(halved >= 1, "the first slow part (256 samples, 128 ms) was not halved");
 }
+
+/// On several threads the calling thread checks after 1, 2, 4 … ms, then every 50 ms, while
+/// the threads work: a batch of about 200 ms is checked a handful of times, not constantly.
+/// (A worker finishing wakes the caller early, one more check each.)
+#[test]
+fn threads_are_checked_at_growing_intervals() {
+    if jointload::par::available_cpus() < 2 {
+        eprintln!("one CPU: two threads run as one");
+        return;
+    }
+    let _one = counters(usize::MAX);
+    let t = Instant::now();
+    run(
+        40,
+        1,
+        Parallelism::Threads(2),
+        &Dims::default(),
+        Buffers::new(),
+        || (),
+        |_, _, _, _| {
+            std::thread::sleep(Duration::from_millis(10));
+            Ok(())
+        },
+    )
+    .unwrap();
+    let took = t.elapsed();
+    let calls = CALLS.load(Ordering::SeqCst);
+    // Waits of 1 + 2 + … + 32 = 63 ms in six checks, then one per 50 ms, and one per worker.
+    let most = 6 + (took.as_millis() / 50) as usize + 1 + 2;
+    assert!(calls >= 2 && calls <= most, "{calls} checks in {took:?} (at most {most})");
+}
