@@ -225,6 +225,13 @@ fn kernels_called_directly_check_their_range_buffers_and_scratch() {
     let e = k.run(&mut BlockScratch::new(&chain), 0, 2, out.as_mut()).unwrap_err();
     assert!(e.to_string().starts_with("joint_torque: expected 4 values"), "{e}");
     assert!(k.run(&mut BlockScratch::new(&chain), 0, 3, out.as_mut()).is_ok());
+    // A reversed range is refused; an empty one is a range of no samples, and writes nothing.
+    let e = k.run(&mut BlockScratch::new(&chain), 2, 1, out.as_mut()).unwrap_err();
+    assert_eq!(e.to_string(), "start..end: expected a range of samples within 0..3, found 2..1");
+    let mut none = Outputs::zeros(0, 2);
+    for at in [0, 1, 3] {
+        assert!(k.run(&mut BlockScratch::new(&chain), at, at, none.as_mut()).is_ok(), "{at}..{at}");
+    }
     let s = Kernel::new(&chain, &inputs, Formulation::Distal).unwrap();
     assert!(s.run_scalar(&mut Scratch::new(&one), 0, 3, out.as_mut()).is_err());
     assert!(Kernel::new(&chain, &Inputs::new(&th[..5], &z, &z), Formulation::Distal).is_err());
