@@ -384,3 +384,42 @@ fn error_kinds_read_as_the_families_the_python_package_names() {
         .collect();
     assert_eq!(shown, ["model error", "shape error", "input error", "interrupted"]);
 }
+
+/// Shapes are written as Python writes a tuple (`(3,)`, `(3, 2)`, `()`); an error found in
+/// one sample's posture names the sample, one that holds in every posture does not.
+#[test]
+fn messages_write_shapes_as_python_and_name_the_sample() {
+    use jointload::error::fmt_shape;
+    assert_eq!([fmt_shape(&[3]), fmt_shape(&[3, 2]), fmt_shape(&[])], ["(3,)", "(3, 2)", "()"]);
+    let e = Error::shape("theta", jointload::Extent::Shape(vec![4]), jointload::Extent::Shape(vec![2, 2]), "");
+    assert_eq!(e.to_string(), "theta: expected shape (4,), found shape (2, 2)");
+    let singular = |sample| Error::SingularMassMatrix {
+        index: 1,
+        link: "shank".into(),
+        sample,
+        reason: "no rotational inertia about its joint".into(),
+    };
+    assert_eq!(
+        singular(Some(7)).to_string(),
+        "links[1] (\"shank\"): the mass matrix is singular at sample 7: no rotational inertia about its joint"
+    );
+    assert_eq!(
+        singular(None).to_string(),
+        "links[1] (\"shank\"): the mass matrix is singular: no rotational inertia about its joint"
+    );
+}
+
+/// Of two errors a batch's parts report, the one of the earlier sample wins; of two about the
+/// same sample (or about none), the first.
+#[test]
+fn the_earliest_error_is_reported_and_the_first_of_a_tie() {
+    use jointload::error::earliest;
+    let at = |sample, found: &str| Error::InvalidConstraints { expected: "a set".into(), found: found.into(), sample };
+    let pick = |a: Error, b: Error| earliest(Err(a), Err(b)).unwrap_err().to_string();
+    assert!(pick(at(Some(5), "a"), at(Some(2), "b")).contains("found b"));
+    assert!(pick(at(Some(2), "a"), at(Some(5), "b")).contains("found a"));
+    assert!(pick(at(Some(3), "a"), at(Some(3), "b")).contains("found a"));
+    assert!(pick(at(None, "a"), at(None, "b")).contains("found a"));
+    assert!(pick(at(None, "a"), at(Some(9), "b")).contains("found b"));
+    assert!(earliest(Ok(()), Err(at(None, "b"))).is_err() && earliest(Ok(()), Ok(())).is_ok());
+}
