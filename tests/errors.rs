@@ -173,6 +173,14 @@ fn bad_values_are_input_errors_naming_the_sample() {
     assert_eq!(e.kind(), ErrorKind::Input);
     assert_eq!(e, Error::NegativeTension { sample: 2, muscle: 0, name: "rf".into(), found: -1.0 });
     assert!(e.to_string().starts_with("muscle_forces: expected tensions >= 0 N, found -1 at sample 2"), "{e}");
+    // With two muscles, the tensions are laid out samples x muscles: the sixth is sample 2's
+    // second muscle.
+    let mut spec = two_links();
+    spec.muscles.push(Muscle::new("bf", ("pelvis", [-0.03, -0.05]), ("shank", [0.05, -0.02])));
+    let two = Chain::new(spec).unwrap();
+    let t = [10.0, 0.0, 0.0, 5.0, 0.0, -1.0];
+    let e = inverse_dynamics(&two, &Inputs::new(&th, &thd, &thdd).muscle_forces(&t), &o).unwrap_err();
+    assert_eq!(e, Error::NegativeTension { sample: 2, muscle: 1, name: "bf".into(), found: -1.0 });
 
     // A muscle between the base origin and a shank point that lands on it: with the thigh
     // pointing from J_1 and the shank folded back onto it, the shank point (0.45, 0) of the

@@ -751,3 +751,32 @@ fn every_value_of_every_output_is_written() {
         assert_eq!(unwritten(&got), Vec::<String>::new(), "joints {joints:?}");
     }
 }
+
+/// The joint torques static optimisation balances are inverse dynamics' (distal form) for
+/// every load a sample can carry, contacts at points that move from sample to sample
+/// included, over several of its chunks of 256 samples (each evaluated on its own window of
+/// the inputs), for one contact and for several.
+#[test]
+fn the_balanced_torques_are_inverse_dynamics_with_every_load() {
+    for links in [1, 3] {
+        let case = jointload_suite::seeded_case(links, 700, true, 11);
+        let ch = &case.chain;
+        let c = ch.n_contacts();
+        let points: Vec<f64> = (0..700 * c * 2).map(|i| 0.01 * ((i * 7) % 23) as f64).collect();
+        let base: Vec<f64> = (0..700 * 2).map(|i| 0.1 * ((i * 5) % 13) as f64 - 0.6).collect();
+        let inputs = Inputs::new(&case.theta, &case.theta_dot, &case.theta_ddot)
+            .contact_forces(&case.contact_forces)
+            .contact_points(&points, jointload::PointFrame::Link)
+            .contact_moments(&case.contact_moments)
+            .base_acceleration(&base);
+        let reserves = vec![1e4; links];
+        let fmax = vec![2000.0; ch.n_muscles()];
+        let settings =
+            Settings { reserves: Some(&reserves), max_forces: MaxForces::PerMuscle(&fmax), ..Default::default() };
+        let so = static_optimization(ch, &inputs, &settings).unwrap();
+        let id = jointload::inverse_dynamics(ch, &inputs, &jointload::Options::default()).unwrap();
+        for (s, (a, b)) in so.joint_torque.iter().zip(&id.joint_torque).enumerate() {
+            assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{links} links, value {s}: {a} vs {b}");
+        }
+    }
+}
