@@ -71,8 +71,6 @@ fn a_long_batch_on_two_threads_runs_on_two_threads_at_once() {
     assert_eq!(overlapped.load(Ordering::SeqCst), 1, "the second chunk started only after the first ended");
     let me = std::thread::current().id();
     assert!(!ids.contains(&me), "the calling thread waits; the pool's threads run the chunks");
-    let mut distinct = ids.clone();
-    distinct.sort_by_key(|id| format!("{id:?}"));
-    distinct.dedup();
+    let distinct: std::collections::HashSet<ThreadId> = ids.iter().copied().collect();
     assert_eq!(distinct.len(), 2, "{ids:?}");
 }
