@@ -10,8 +10,8 @@
 #
 # MUTANTS_SKIP_BASELINE=1 skips the unmutated run of the suite made first (see below).
 # Results go to mutants.out/ (caught.txt, missed.txt, timeout.txt, unviable.txt). Mutants that
-# cannot change any output are listed, with the reason, in scripts/mutants-equivalent.txt; the
-# score is caught / (caught + missed - equivalent).
+# cannot change any output are listed, with the reason, in scripts/mutants-equivalent.txt;
+# `python3 scripts/mutants-score.py mutants.out` gives the score against that list.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v cargo-mutants >/dev/null || cargo install cargo-mutants --locked
