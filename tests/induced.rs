@@ -7,7 +7,9 @@
 
 #![allow(clippy::needless_range_loop)]
 
+use jointload::frames::Side;
 use jointload::induced::{constraints_by_name, induced, source_labels, Induced};
+use jointload::table::{Arrays, Component, Totals};
 use jointload::{
     contributions, forward_dynamics, inverse_dynamics, Chain, ChainSpec, Contact, Error, ErrorKind, Inputs, Link,
     Muscle, Options, Parallelism, PointFrame, Source,
@@ -584,6 +586,43 @@ fn a_muscle_loads_a_joint_it_does_not_span() {
         assert!(acc.iter().any(|a| a.abs() > 1.0), "{acc:?}");
         let knee = [r.joint_force_contributions[2 * s], r.joint_force_contributions[2 * s + 1]];
         assert!(knee[0].hypot(knee[1]) > 10.0, "constraints {constraints:?}: soleus knee force {knee:?}");
+    }
+}
+
+/// An induced analysis's totals are over its selected joints, whatever `totals` the caller's
+/// arrays say: with the knee alone selected (one row), the table's "total" column is the
+/// induced knee force and its parts add up to it.
+#[test]
+fn the_induced_table_reads_its_totals_over_the_selected_joints() {
+    let chain = leg();
+    let (th, thd, tension) =
+        ([-1.2, -2.0, -0.3, -1.1, -1.9, -0.2], [0.5, -1.0, 2.0, 0.4, 0.1, -0.3], [1500.0, 800.0, 200.0, 0.0]);
+    let r = induced(&chain, &Inputs::state(&th, &thd).muscle_forces(&tension), &[], Some(&[2]), seq()).unwrap();
+    assert_eq!(r.joint_force.len(), 2 * 2, "N x J x 2 with J = 1");
+    for (ci, component) in [Component::ForceX, Component::ForceY].into_iter().enumerate() {
+        for totals in [Totals::AllJoints, Totals::SelectedJoints] {
+            let arrays = Arrays {
+                theta: &th,
+                joints: &r.joints,
+                sources: &r.sources,
+                contributions: &r.joint_force_contributions,
+                total: Some(&r.joint_force),
+                totals,
+            };
+            let t = jointload::induced::contributions_table(&chain, component, &arrays, 0, Side::Distal, None).unwrap();
+            let w = t.columns.len();
+            assert_eq!(t.columns[w - 1], "total");
+            for s in 0..2 {
+                let row = &t.values[s * w..(s + 1) * w];
+                assert_eq!(row[w - 1], r.joint_force[2 * s + ci], "sample {s}, {totals:?}");
+                let parts: f64 = row[..w - 1].iter().sum();
+                assert!(
+                    (parts - row[w - 1]).abs() <= 1e-9 * (1.0 + row[w - 1].abs()),
+                    "sample {s}: {parts} vs {}",
+                    row[w - 1]
+                );
+            }
+        }
     }
 }
 

@@ -35,6 +35,43 @@ fn a_model_without_gravity_reads_with_the_default() {
     assert_eq!(serde_json::from_str::<Chain>(json).unwrap().gravity(), [1.0, -3.0]);
 }
 
+/// A model file's errors say what a point and a body should be, and count a point's numbers.
+#[test]
+fn a_model_file_is_told_what_a_point_and_a_body_should_be() {
+    let with_com =
+        |com: &str| format!(r#"{{"links":[{{"name":"a","length":0.5,"mass":2.0,"com":{com},"inertia":0.04}}]}}"#);
+    let err = |json: String| serde_json::from_str::<Chain>(&json).unwrap_err().to_string();
+    assert_eq!(serde_json::from_str::<Chain>(&with_com("[0.25, -0.5]")).unwrap().spec().links[0].com, [0.25, -0.5]);
+    for (com, found) in [
+        ("[]", "0 numbers"),
+        ("[0.25]", "1 number at"),
+        ("[0.1, 0.2, 0.3]", "3 numbers"),
+        ("[1, 2, 3, 4, 5]", "5 numbers"),
+    ] {
+        let e = err(with_com(com));
+        assert!(e.contains(&format!("expected a point [x, y] of 2 numbers, found {found}")), "{com}: {e}");
+    }
+    let e = err(with_com(r#""x""#));
+    assert!(e.contains(r#"invalid type: string "x", expected a point [x, y] of 2 numbers"#), "{e}");
+    let contact = |body: &str| {
+        format!(
+            r#"{{"links":[{{"name":"a","length":0.5,"mass":2.0,"com":[0.25,0.0],"inertia":0.04}}],
+                "contacts":[{{"name":"c","link":{body},"point":[0.1,0.0]}}]}}"#
+        )
+    };
+    assert_eq!(serde_json::from_str::<Chain>(&contact("1")).unwrap().spec().contacts[0].link, 1.into());
+    assert_eq!(serde_json::from_str::<Chain>(&contact(r#""a""#)).unwrap().spec().contacts[0].link, "a".into());
+    for body in ["1.5", "true", "[1]"] {
+        let e = err(contact(body));
+        assert!(
+            e.contains("expected a body name (a string) or a body index (a whole number >= 0, 0 the base)"),
+            "{body}: {e}"
+        );
+    }
+    let e = err(contact("-1"));
+    assert!(e.contains("expected a body name or a body index >= 0 (0 the base), found -1"), "{e}");
+}
+
 fn leg() -> Chain {
     Chain::new(ChainSpec {
         links: vec![
