@@ -48,3 +48,38 @@ fn every_output_has_its_documented_shape_and_dimension_names() {
     }
     assert_eq!(Output::from_name("torque"), None);
 }
+
+/// Buffers given with `set` are written, cleared ones (`set(.., None)`) are not, and `take`
+/// hands back the caller's own buffer and leaves its slot empty; what is written is the
+/// inverse dynamics the returning call gives.
+#[test]
+fn buffers_set_clear_and_take_the_slots_an_algorithm_writes() {
+    use jointload::outputs::Buffers;
+    use jointload::{inverse_dynamics, inverse_dynamics_into, Chain, ChainSpec, Inputs, Link, Options};
+    let chain = Chain::new(ChainSpec {
+        links: vec![Link::new("a", 0.5, 2.0, [0.25, 0.0], 0.04), Link::new("b", 0.4, 1.0, [0.2, 0.01], 0.02)],
+        ..Default::default()
+    })
+    .unwrap();
+    let (th, thd, thdd) =
+        ([0.3, -0.2, 1.0, 0.4, -0.5, 2.0], [0.1, 0.7, -0.3, 0.2, 0.0, 1.1], [1.0, -2.0, 0.5, 0.3, 2.0, 0.0]);
+    let inputs = Inputs::new(&th, &thd, &thdd);
+    let want = inverse_dynamics(&chain, &inputs, &Options::default()).unwrap();
+    let (mut tau, mut force, mut spare) = (vec![-7.0; 6], vec![-7.0; 12], vec![-7.0; 12]);
+    let mut out = Buffers::new();
+    assert!(!out.has(Output::JointTorque));
+    out.set(Output::JointTorque, Some(&mut tau));
+    out.set(Output::JointForce, Some(&mut force));
+    out.set(Output::SpanningMuscleForce, Some(&mut spare));
+    assert!(out.has(Output::JointTorque) && out.has(Output::JointForce) && out.has(Output::SpanningMuscleForce));
+    out.set(Output::SpanningMuscleForce, None);
+    assert!(!out.has(Output::SpanningMuscleForce));
+    let taken = out.take(Output::JointForce).expect("the joint-force buffer was given");
+    assert_eq!(taken.len(), 12);
+    assert!(!out.has(Output::JointForce) && out.take(Output::JointForce).is_none());
+    out.set(Output::JointForce, Some(taken));
+    inverse_dynamics_into(&chain, &inputs, &Options::default(), out).unwrap();
+    assert_eq!(tau, want.joint_torque);
+    assert_eq!(force, want.joint_force);
+    assert_eq!(spare, vec![-7.0; 12], "a cleared slot is not written");
+}
