@@ -328,6 +328,36 @@ fn a_sample_whose_outputs_overflow_is_wholly_nan() {
     assert!(r.theta_ddot_contributions[per..].iter().all(|x| x.is_nan()));
 }
 
+/// Huge but finite inputs whose outputs do not overflow are not taken for non-finite ones:
+/// at rest without gravity every load is linear in the contact force, so a force of
+/// 1.2e308 · (1, −1) (twice which overflows) gives 8e307 times the loads of 1.5 · (1, −1),
+/// finite (up to 1.3e308), in inverse dynamics and in the per-source contributions.
+#[test]
+fn huge_inputs_whose_outputs_do_not_overflow_stay_finite() {
+    let mut spec = two_links();
+    spec.gravity = [0.0, 0.0];
+    let chain = Chain::new(spec).unwrap();
+    let (th, zero) = ([0.3, 0.5], [0.0; 2]);
+    let loads = |scale: f64| {
+        let force = [1.5 * scale, -1.5 * scale];
+        let inputs = Inputs::new(&th, &zero, &zero).contact_forces(&force);
+        let o = Options { parallelism: Parallelism::Sequential, ..Default::default() };
+        let out = inverse_dynamics(&chain, &inputs, &o).unwrap();
+        let c = jointload::contributions(&chain, &inputs, &o, None).unwrap();
+        [out.joint_torque, out.joint_force, c.joint_torque, c.joint_force]
+    };
+    let (small, huge) = (loads(1.0), loads(8e307));
+    for (name, (a, b)) in ["joint_torque", "joint_force", "joint_torque contributions", "joint_force contributions"]
+        .iter()
+        .zip(small.iter().zip(&huge))
+    {
+        assert!(a.iter().any(|x| x.abs() > 0.1), "{name}: {a:?}");
+        for (x, y) in a.iter().zip(b) {
+            assert!(y.is_finite() && (y / 8e307 - x).abs() <= 1e-14 * (1.0 + x.abs()), "{name}: {y} vs 8e307 x {x}");
+        }
+    }
+}
+
 /// Named joints: a joint's name and its link's name both mean the joint; names are unique
 /// among the joints and cannot be another link's; they survive JSON, and a link without one
 /// is written as before (no `joint` key).

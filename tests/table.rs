@@ -3,6 +3,7 @@
 //! columns are the source (or muscle) labels; and the core's rule of which joint a name means.
 
 use jointload::frames::{resolve_joint_forces, Side};
+use jointload::outputs::Output;
 use jointload::table::{contribution_row, contributions_table, Arrays, Component, Table, Totals};
 use jointload::{
     contributions, inverse_dynamics, source_labels, Base, Chain, ChainSpec, Contributions, Formulation, Link, Options,
@@ -243,6 +244,19 @@ fn table_errors() {
     // The joint force contributions read as torque contributions have the wrong size.
     let wrong = arrays_of(&case, &tot, &con, Component::ForceX, true);
     assert!(run(Component::Torque, &wrong, 0).starts_with("joint_torque_contributions: expected "));
+    // A short total is named as the output each component's total is read from.
+    for (c, total) in [
+        (Component::Torque, Output::JointTorque),
+        (Component::MuscleTorque, Output::MuscleTorque),
+        (Component::ForceX, Output::JointForce),
+        (Component::Shear, Output::JointForce),
+    ] {
+        assert_eq!(c.total(), total, "{c:?}");
+        let a = arrays_of(&case, &tot, &con, c, true);
+        let short = Arrays { total: Some(&a.total.unwrap()[1..]), ..a };
+        let e = run(c, &short, 0);
+        assert!(e.starts_with(&format!("{}: expected ", total.name())), "{c:?}: {e}");
+    }
 }
 
 /// Which joint a name means: link k's name is joint k; the base's name and unknown names are
