@@ -244,6 +244,15 @@ fn table_errors() {
     // The joint force contributions read as torque contributions have the wrong size.
     let wrong = arrays_of(&case, &tot, &con, Component::ForceX, true);
     assert!(run(Component::Torque, &wrong, 0).starts_with("joint_torque_contributions: expected "));
+    // Joint numbers outside the chain's 1..=3, at either end.
+    for bad in [0, 4] {
+        let joints = [bad, 2];
+        let outside = Arrays { joints: &joints, ..good };
+        assert_eq!(
+            run(Component::Torque, &outside, 0),
+            format!("joints: expected joint numbers in 1..=3, found {bad}")
+        );
+    }
     // A short total is named as the output each component's total is read from.
     for (c, total) in [
         (Component::Torque, Output::JointTorque),
