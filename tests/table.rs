@@ -264,7 +264,14 @@ fn table_errors() {
         let a = arrays_of(&case, &tot, &con, c, true);
         let short = Arrays { total: Some(&a.total.unwrap()[1..]), ..a };
         let e = run(c, &short, 0);
-        assert!(e.starts_with(&format!("{}: expected ", total.name())), "{c:?}: {e}");
+        // N = 4 samples, n = 3 links, J = 2 selected joints; a joint force has 2 values a joint.
+        let (v, xy) = if total == Output::JointForce { (2, " x 2") } else { (1, "") };
+        let found = short.total.unwrap().len();
+        let name = total.name();
+        assert_eq!(e, format!("{name}: expected {} values (samples x links{xy}), found {found} values", 4 * 3 * v));
+        let selected = Arrays { totals: Totals::SelectedJoints, ..short };
+        let e = run(c, &selected, 0);
+        assert_eq!(e, format!("{name}: expected {} values (samples x joints{xy}), found {found} values", 4 * 2 * v));
     }
 }
 
