@@ -199,6 +199,11 @@ fn bad_values_are_input_errors_naming_the_sample() {
     }
     // With no tension the line of action is irrelevant and nothing is reported.
     assert!(inverse_dynamics(&chain, &Inputs::new(&th, &z, &z).muscle_forces(&[5.0, 0.0]), &o).is_ok());
+    // Nor when the folded sample has a non-finite input: that sample is NaN, whatever its
+    // geometry, and the other is computed.
+    let thd = [0.0, 0.0, f64::NAN, 0.0];
+    let out = inverse_dynamics(&chain, &Inputs::new(&th, &thd, &z).muscle_forces(&t), &o).unwrap();
+    assert!(out.joint_torque[..2].iter().all(|x| x.is_finite()) && out.joint_torque[2..].iter().all(|x| x.is_nan()));
 
     let e = inverse_dynamics(&chain, &Inputs::new(&th, &z, &z), &Options { parallelism: Parallelism::Threads(0), ..o })
         .unwrap_err();
