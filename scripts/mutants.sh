@@ -32,13 +32,18 @@ fi
 # cargo-mutants' own baseline (the unmutated tree) runs only the mutated package's tests, not
 # the suite's: a suite test that fails unmutated would then "catch" every mutant. So the suite
 # is run here first, with the same cases, and the run stops if it fails.
+#
+# The tests are the integration tests (`--test '*'`: every file of tests/). The core crate's
+# doctests are usage examples, and building the crate a second time for its unit tests (it has
+# none) doubled each mutant's build: without both, a mutant takes about half the time.
+# `cargo test` (the README's command, and CI) still runs the doctests.
 if [ -z "${MUTANTS_SKIP_BASELINE:-}" ]; then
     echo "baseline: the workspace's Rust tests, unmutated" >&2
-    CARGO_TARGET_DIR=target/mutants-baseline cargo test -q --package jointload --package jointload-suite \
+    CARGO_TARGET_DIR=target/mutants-baseline cargo test -q --package jointload --package jointload-suite --test '*' \
         || { echo "the unmutated tree fails its tests: no mutant can be judged" >&2; exit 1; }
 fi
 cargo mutants --package jointload \
-    --test-package jointload --test-package jointload-suite \
+    --test-package jointload --test-package jointload-suite --cargo-arg=--test=* \
     --exclude crates/jointload/src/paper.rs \
     --minimum-test-timeout 120 \
     "$@"

@@ -37,7 +37,9 @@ fn every_output_has_its_documented_shape_and_dimension_names() {
         ("status", &[], &[]),
     ];
     assert_eq!(REGISTRY.len(), want.len(), "an output without its documented shape here");
-    for (spec, &(name, axes, tail)) in REGISTRY.iter().zip(want) {
+    for (i, (spec, &(name, axes, tail))) in REGISTRY.iter().zip(want).enumerate() {
+        // The registry is indexed by the enum's discriminant.
+        assert_eq!(spec.output as usize, i, "{name}");
         assert_eq!(spec.name, name);
         let o = Output::from_name(name).unwrap();
         assert_eq!(o.name(), name);
@@ -47,6 +49,9 @@ fn every_output_has_its_documented_shape_and_dimension_names() {
         assert_eq!(o.shape(&[4, 6], &dims), [&[4, 6][..], tail].concat(), "{name}");
     }
     assert_eq!(Output::from_name("torque"), None);
+    assert_eq!(Output::MomentArms.layout(), "samples x links x muscles");
+    assert_eq!(Output::JointForce.layout(), "samples x links x 2");
+    assert_eq!(Output::JointForceContributions.layout(), "samples x joints x sources x 2");
 }
 
 /// Buffers given with `set` are written, cleared ones (`set(.., None)`) are not, and `take`

@@ -410,20 +410,3 @@ impl Outputs {
             .with(Output::ComAcceleration, &mut self.com_acceleration)
     }
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_registry_is_in_the_order_of_the_enum_and_names_are_unique() {
-        for (i, spec) in REGISTRY.iter().enumerate() {
-            assert_eq!(spec.output as usize, i, "{}", spec.name);
-            assert_eq!(Output::from_name(spec.name), Some(spec.output));
-        }
-        let dims = Dims { links: 3, muscles: 2, selected_joints: 2, sources: 13, constraints: 1 };
-        assert_eq!(Output::JointForceContributions.per_sample(&dims), 2 * 13 * 2);
-        assert_eq!(Output::MassMatrix.tail(&dims), vec![3, 3]);
-        assert_eq!(Output::MomentArms.layout(), "samples x links x muscles");
-    }
-}
