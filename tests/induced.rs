@@ -645,7 +645,7 @@ fn constraint_sets_without_freedom_or_with_redundancy_are_model_errors() {
     for (names, says) in [
         (&["ground", "heel"][..], "same body \"foot\""),
         (&["ground", "ground"][..], "twice"),
-        (&["thigh_pad"][..], "link 1"),
+        (&["thigh_pad"][..], "on link 1 (\"thigh\"), whose points move only on circles about the fixed joint 1"),
         (&["seat"][..], "on the base"),
         (&["ground", "knee_pad"][..], "at most 1 constrained contacts for 3 links"),
         (&["knee_pad", "ground"][..], "at most 1 constrained contacts for 3 links"),
@@ -664,6 +664,21 @@ fn constraint_sets_without_freedom_or_with_redundancy_are_model_errors() {
     .unwrap();
     let e = induced(&long, &Inputs::state(&[0.3; 7], &[0.0; 7]), &[0, 1, 2], None, seq()).unwrap_err();
     assert!(e.kind() == ErrorKind::Model && e.to_string().contains("links 5..=7 cannot hold 3 points"), "{e}");
+    // Five links: points on links 2 and 3 need four coordinates from links 1..=3, which
+    // have three; on links 2 and 4 they have two and four, and the set is accepted.
+    let five = Chain::new(ChainSpec {
+        links: (0..5).map(|i| Link::new(format!("l{i}"), 0.3, 1.0, [0.15, 0.0], 0.01)).collect(),
+        contacts: (2..=4).map(|b| Contact::new(format!("p{b}"), b, [0.2, 0.05])).collect(),
+        ..Default::default()
+    })
+    .unwrap();
+    let state = ([0.3, 0.9, 1.4, 2.2, 2.5], [0.0; 5]);
+    let e = induced(&five, &Inputs::state(&state.0, &state.1), &[0, 1], None, seq()).unwrap_err();
+    assert!(
+        e.kind() == ErrorKind::Model && e.to_string().contains("links 1..=3 have only 3 coordinates for 2 points"),
+        "{e}"
+    );
+    induced(&five, &Inputs::state(&state.0, &state.1), &[0, 2], None, seq()).unwrap();
     let e = run(&["floor"]).unwrap_err();
     assert!(matches!(e, Error::InvalidOption { .. }) && e.to_string().contains("\"ground\", \"heel\""), "{e}");
     // A posture in which the hip, the knee and the ground point are aligned: the point can
