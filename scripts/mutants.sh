@@ -8,7 +8,6 @@
 #   bash scripts/mutants.sh --shard 3/16          # one part of 16 (run the parts on several machines)
 #   bash scripts/mutants.sh -f crates/jointload/src/frames.rs   # one file
 #
-# MUTANTS_SKIP_BASELINE=1 skips the unmutated run of the suite made first (see below).
 # Results go to mutants.out/ (caught.txt, missed.txt, timeout.txt, unviable.txt). Mutants that
 # cannot change any output are listed, with the reason, in scripts/mutants-equivalent.txt;
 # `python3 scripts/mutants-score.py mutants.out` gives the score against that list.
@@ -29,21 +28,13 @@ export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261224}" PROPTEST_DISABLE_FAILU
 if command -v ld.lld >/dev/null; then
     export RUSTFLAGS="${RUSTFLAGS:-} -C link-arg=-fuse-ld=lld"
 fi
-# cargo-mutants' own baseline (the unmutated tree) runs only the mutated package's tests, not
-# the suite's: a suite test that fails unmutated would then "catch" every mutant. So the suite
-# is run here first, with the same cases, and the run stops if it fails.
-#
-# The tests are the integration tests (`--test '*'`: every file of tests/). The core crate's
-# doctests are usage examples, and building the crate a second time for its unit tests (it has
-# none) doubled each mutant's build: without both, a mutant takes about half the time.
-# `cargo test` (the README's command, and CI) still runs the doctests.
-if [ -z "${MUTANTS_SKIP_BASELINE:-}" ]; then
-    echo "baseline: the workspace's Rust tests, unmutated" >&2
-    CARGO_TARGET_DIR=target/mutants-baseline cargo test -q --package jointload --package jointload-suite --test '*' \
-        || { echo "the unmutated tree fails its tests: no mutant can be judged" >&2; exit 1; }
-fi
+# The tests are the workspace suite's integration tests (`--test '*'`: every file of tests/),
+# which cargo-mutants also runs on the unmutated tree first (its baseline): if any fails there,
+# no mutant is judged. The core crate's doctests are usage examples and are left out here, as
+# is building the crate a second time for unit tests (it has none): `cargo test` (the README's
+# command, and CI) still runs the doctests.
 cargo mutants --package jointload \
-    --test-package jointload --test-package jointload-suite --cargo-arg=--test=* \
+    --test-package jointload-suite --cargo-arg=--test=* \
     --exclude crates/jointload/src/paper.rs \
     --minimum-test-timeout 120 \
     "$@"
