@@ -8,6 +8,7 @@
 #   bash scripts/mutants.sh --shard 3/16          # one part of 16 (run the parts on several machines)
 #   bash scripts/mutants.sh -f crates/jointload/src/frames.rs   # one file
 #
+# MUTANTS_SKIP_BASELINE=1 skips the unmutated run of the suite made first (see below).
 # Results go to mutants.out/ (caught.txt, missed.txt, timeout.txt, unviable.txt). Mutants that
 # cannot change any output are listed, with the reason, in scripts/mutants-equivalent.txt;
 # `python3 scripts/mutants-score.py mutants.out` gives the score against that list.
@@ -28,13 +29,21 @@ export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261224}" PROPTEST_DISABLE_FAILU
 if command -v ld.lld >/dev/null; then
     export RUSTFLAGS="${RUSTFLAGS:-} -C link-arg=-fuse-ld=lld"
 fi
-# The tests are the workspace suite's integration tests (`--test '*'`: every file of tests/),
-# which cargo-mutants also runs on the unmutated tree first (its baseline): if any fails there,
-# no mutant is judged. The core crate's doctests are usage examples and are left out here, as
-# is building the crate a second time for unit tests (it has none): `cargo test` (the README's
-# command, and CI) still runs the doctests.
+# The tests are the Rust tests of tests/ (`--tests`: the core crate has no unit tests and
+# builds no test harness, see its Cargo.toml). The doctests, usage examples, are left out:
+# they ran on every mutant no test caught. `cargo test` (the README's command, and CI) still
+# runs them.
+#
+# cargo-mutants' own baseline (the unmutated tree) runs only the mutated package's tests, not
+# the suite's: a suite test that fails unmutated would then "catch" every mutant. So the suite
+# is run here first, with the same cases, and the run stops if it fails.
+if [ -z "${MUTANTS_SKIP_BASELINE:-}" ]; then
+    echo "baseline: the workspace's Rust tests, unmutated" >&2
+    CARGO_TARGET_DIR=target/mutants-baseline cargo test -q --package jointload --package jointload-suite --tests \
+        || { echo "the unmutated tree fails its tests: no mutant can be judged" >&2; exit 1; }
+fi
 cargo mutants --package jointload \
-    --test-package jointload-suite --cargo-arg=--test=* \
+    --test-package jointload --test-package jointload-suite --cargo-arg=--tests \
     --exclude crates/jointload/src/paper.rs \
     --minimum-test-timeout 120 \
     "$@"
