@@ -539,6 +539,38 @@ fn two_link_pendulum_driven_by_two_torques() {
     }
 }
 
+/// Only angles, velocities and torques, with gravity: the inputs need no joint positions for
+/// the totals, but the weights' and the velocities' parts do. The parts add up to the totals,
+/// which are forward dynamics and, for the joint forces, inverse dynamics at those θ̈.
+#[test]
+fn without_muscles_or_contacts_the_parts_still_add_up_to_forward_dynamics() {
+    let chain = Chain::new(ChainSpec {
+        links: vec![
+            Link::new("a", 0.5, 3.0, [0.2, 0.03], 0.07),
+            Link::new("b", 0.4, 2.0, [0.18, -0.02], 0.03),
+            Link::new("c", 0.3, 1.0, [0.12, 0.0], 0.01),
+        ],
+        ..Default::default()
+    })
+    .unwrap();
+    let th = [0.3, 1.1, 1.9, -0.4, 0.2, 1.5];
+    let thd = [1.2, -0.5, 2.0, 0.3, 1.7, -1.1];
+    let tau = [4.0, -2.0, 1.0, -3.0, 0.5, 2.5];
+    let inputs = Inputs::state(&th, &thd).joint_torque(&tau);
+    let r = induced(&chain, &inputs, &[], None, seq()).unwrap();
+    let fd = forward_dynamics(&chain, &inputs, seq()).unwrap();
+    for (i, (&got, &want)) in r.theta_ddot.iter().zip(&fd).enumerate() {
+        assert!((got - want).abs() <= 1e-10 * want.abs().max(1.0), "θ̈[{i}]: {got} vs {want}");
+    }
+    let id = inverse_dynamics(&chain, &Inputs::new(&th, &thd, &fd), &Options::default()).unwrap();
+    for (i, (&got, &want)) in r.joint_force.iter().zip(&id.joint_force).enumerate() {
+        assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "Φ[{i}]: {got} vs {want}");
+    }
+    for s in 0..2 {
+        check_sums(&r, 3, s).unwrap();
+    }
+}
+
 /// A thigh–shank–foot leg on a fixed hip, the foot's ground contact held fixed, with a soleus
 /// (shank → foot) and a vastus (thigh → shank).
 fn leg() -> Chain {
