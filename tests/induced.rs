@@ -750,4 +750,11 @@ fn a_load_given_for_a_constrained_contact_is_an_input_error_and_nan_stays_in_its
     assert!(r.constraint_force[2..4].iter().all(|x| x.is_nan()));
     assert!(r.theta_ddot[..3].iter().chain(&r.theta_ddot[6..]).all(|x| x.is_finite()));
     assert!(r.joint_force_contributions.len() == 3 * 3 * ns * 2);
+    // A NaN angle makes the constraint's matrix NaN in its sample: not a redundant constraint
+    // (an error for the batch) but a NaN sample like any other.
+    let mut th_nan = th;
+    th_nan[4] = f64::NAN;
+    let r = induced(&chain, &Inputs::state(&th_nan, &thd), &c, None, seq()).unwrap();
+    assert!(r.theta_ddot[3..6].iter().chain(&r.constraint_force[2..4]).all(|x| x.is_nan()));
+    assert!(r.theta_ddot[..3].iter().chain(&r.theta_ddot[6..]).all(|x| x.is_finite()));
 }
