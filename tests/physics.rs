@@ -380,3 +380,31 @@ fn nan_in_one_sample_stays_in_that_sample() {
         }
     }
 }
+
+/// `Options::with_formulation` selects that formulation with the default threads: its
+/// proximal joint forces are the distal ones minus the force residual (Eq. 10 − Eq. 9 = −E,
+/// a chain not in force balance), where the distal options give the distal ones.
+#[test]
+fn with_formulation_selects_the_formulation() {
+    use jointload::Link;
+    let chain = Chain::new(jointload::ChainSpec {
+        links: vec![Link::new("a", 0.5, 2.0, [0.25, 0.0], 0.04), Link::new("b", 0.4, 1.0, [0.2, 0.01], 0.02)],
+        ..Default::default()
+    })
+    .unwrap();
+    let (th, thd, thdd) = ([0.1, 0.9], [0.5, 1.0], [1.0, -2.0]);
+    let inputs = Inputs::new(&th, &thd, &thdd);
+    for f in [Formulation::Distal, Formulation::Proximal] {
+        assert_eq!(Options::with_formulation(f), Options { formulation: f, parallelism: Parallelism::default() });
+    }
+    let distal = inverse_dynamics(&chain, &inputs, &Options::with_formulation(Formulation::Distal)).unwrap();
+    let proximal = inverse_dynamics(&chain, &inputs, &Options::with_formulation(Formulation::Proximal)).unwrap();
+    let e = &distal.force_residual;
+    assert!(e[0].abs() + e[1].abs() > 1.0, "the chain is out of balance: {e:?}");
+    for k in 0..2 {
+        for c in 0..2 {
+            let (p, d) = (proximal.joint_force[k * 2 + c], distal.joint_force[k * 2 + c]);
+            assert!((p - (d - e[c])).abs() <= 1e-12 * d.abs().max(1.0), "joint {}: {p} vs {d} - {}", k + 1, e[c]);
+        }
+    }
+}
