@@ -228,13 +228,22 @@ def test_ctrl_c_interrupts_a_long_call_promptly(threads) -> None:
     z = np.zeros_like(theta)
     tensions = np.full((N, 60), 10.0)
     out = np.full((N, n), np.nan)
+    # Ctrl-C raises KeyboardInterrupt through Python's own SIGINT handler. A process started
+    # in the background by a shell without job control inherits SIGINT ignored, and Python
+    # then installs no handler: the signal is dropped before jointload could see it. So the
+    # test sets the handler an interactive session has, for its duration.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.2, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
-    t0 = time.perf_counter()
-    with pytest.raises(KeyboardInterrupt):
-        c.inverse_dynamics(theta, z, z, muscle_forces=tensions, outputs="joint_torque", out={"joint_torque": out}, threads=threads)
-    took = time.perf_counter() - t0
-    timer.join()
+    try:
+        timer.start()
+        t0 = time.perf_counter()
+        with pytest.raises(KeyboardInterrupt):
+            c.inverse_dynamics(theta, z, z, muscle_forces=tensions, outputs="joint_torque", out={"joint_torque": out}, threads=threads)
+        took = time.perf_counter() - t0
+        timer.join()
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     # Stopped well before the end; the samples before the stop are written, the rest untouched.
     assert took < 0.2 + full / 2, (took, full)
     written = ~np.isnan(out).any(axis=1)
