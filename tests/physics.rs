@@ -6,7 +6,7 @@
 // Loops over body and joint numbers read like the paper's sums.
 #![allow(clippy::needless_range_loop)]
 
-use jointload::{inverse_dynamics, Chain, Formulation, Inputs, Options, Outputs, Parallelism};
+use jointload::{inverse_dynamics, Chain, ChainSpec, Formulation, Inputs, Link, Options, Outputs, Parallelism};
 use jointload_suite::{arb_case, Case};
 use proptest::prelude::*;
 
@@ -386,8 +386,7 @@ fn nan_in_one_sample_stays_in_that_sample() {
 /// a chain not in force balance), where the distal options give the distal ones.
 #[test]
 fn with_formulation_selects_the_formulation() {
-    use jointload::Link;
-    let chain = Chain::new(jointload::ChainSpec {
+    let chain = Chain::new(ChainSpec {
         links: vec![Link::new("a", 0.5, 2.0, [0.25, 0.0], 0.04), Link::new("b", 0.4, 1.0, [0.2, 0.01], 0.02)],
         ..Default::default()
     })
