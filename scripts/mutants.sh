@@ -37,13 +37,38 @@ fi
 # cargo-mutants' own baseline (the unmutated tree) runs only the mutated package's tests, not
 # the suite's: a suite test that fails unmutated would then "catch" every mutant. So the suite
 # is run here first, with the same cases, and the run stops if it fails.
+#
+# MUTANTS_WARM=1 runs that baseline in target/ itself and has cargo-mutants copy target/ into
+# each build directory (--copy-target), so a mutant's first build there starts with every
+# dependency built instead of from nothing (target/ then holds a build without debug info).
+baseline_target=target/mutants-baseline
+extra=()
+if [ -n "${MUTANTS_WARM:-}" ]; then
+    baseline_target=target
+    extra+=(--copy-target=true)
+fi
 if [ -z "${MUTANTS_SKIP_BASELINE:-}" ]; then
     echo "baseline: the workspace's Rust tests, unmutated" >&2
-    CARGO_TARGET_DIR=target/mutants-baseline cargo test -q --package jointload --package jointload-suite --tests \
+    CARGO_TARGET_DIR="$baseline_target" cargo test -q --package jointload --package jointload-suite --tests \
         || { echo "the unmutated tree fails its tests: no mutant can be judged" >&2; exit 1; }
+fi
+# MUTANTS_QUICK=1 is a first pass: it leaves out the eight tests that take most of a mutant's
+# test time (each over 0.4 s in a debug build: large batches on several threads, a
+# trajectory of static optimisation, the interruption timings). A mutant one of the other
+# tests catches is caught by the suite; the ones it misses must be run again without
+# MUTANTS_QUICK, by name (--re), and only that second run counts
+# them. The unmutated baseline above always runs every test.
+if [ -n "${MUTANTS_QUICK:-}" ]; then
+    extra+=(--cargo-test-arg=--)
+    for slow in threads_give_bit_identical joint_subsets_and_threads_give_the_same_entries \
+        trajectory_through_changing_active_sets_is_optimal_everywhere \
+        an_interrupted_batch_has_written_the_samples parts_shrink_when_slow \
+        threads_are_checked_at_growing_intervals; do
+        extra+=(--cargo-test-arg=--skip "--cargo-test-arg=$slow")
+    done
 fi
 cargo mutants --package jointload \
     --test-package jointload --test-package jointload-suite --cargo-arg=--tests \
     --exclude crates/jointload/src/paper.rs \
     --minimum-test-timeout 120 \
-    "$@"
+    "${extra[@]}" "$@"
