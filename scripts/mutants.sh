@@ -47,19 +47,26 @@ if [ -n "${MUTANTS_WARM:-}" ]; then
     baseline_target=target
     extra+=(--copy-target=true)
 fi
+# MUTANTS_QUICK=1 is a first pass. It builds the workspace's own crates without optimisation
+# (the dependencies keep the test profile's opt-level 1): a mutant of lanes.rs, whose code
+# every test binary inlines, then builds in about 7 s instead of 26 s. And it leaves out the
+# eight tests that take most of a mutant's test time (each over 0.4 s: large batches on
+# several threads, a trajectory of static optimisation, the interruption timings). A mutant
+# one of the other tests catches is caught by the suite; the ones it misses must be run again
+# without MUTANTS_QUICK, by name (--re), and only that second run counts them.
+quick_config=()
+if [ -n "${MUTANTS_QUICK:-}" ]; then
+    export CARGO_PROFILE_TEST_OPT_LEVEL=0
+    quick_config=(--config 'profile.test.package."*".opt-level=1')
+fi
 if [ -z "${MUTANTS_SKIP_BASELINE:-}" ]; then
     echo "baseline: the workspace's Rust tests, unmutated" >&2
-    CARGO_TARGET_DIR="$baseline_target" cargo test -q --package jointload --package jointload-suite --tests \
+    CARGO_TARGET_DIR="$baseline_target" cargo test -q "${quick_config[@]}" \
+        --package jointload --package jointload-suite --tests \
         || { echo "the unmutated tree fails its tests: no mutant can be judged" >&2; exit 1; }
 fi
-# MUTANTS_QUICK=1 is a first pass: it leaves out the eight tests that take most of a mutant's
-# test time (each over 0.4 s in a debug build: large batches on several threads, a
-# trajectory of static optimisation, the interruption timings). A mutant one of the other
-# tests catches is caught by the suite; the ones it misses must be run again without
-# MUTANTS_QUICK, by name (--re), and only that second run counts
-# them. The unmutated baseline above always runs every test.
 if [ -n "${MUTANTS_QUICK:-}" ]; then
-    extra+=(--cargo-test-arg=--)
+    extra+=(--cargo-arg=--config --cargo-arg='profile.test.package."*".opt-level=1' --cargo-test-arg=--)
     for slow in threads_give_bit_identical joint_subsets_and_threads_give_the_same_entries \
         trajectory_through_changing_active_sets_is_optimal_everywhere \
         an_interrupted_batch_has_written_the_samples parts_shrink_when_slow \
