@@ -254,7 +254,10 @@ fn check_sums(r: &Induced, n: usize, s: usize) -> Result<(), TestCaseError> {
     // A source's θ̈ is M⁻¹ (Q − Gᵀλ): with constraint forces far over the applied loads (a
     // near-singular constraint; the loads here are under 1 kN) it is a difference of terms
     // that much larger than itself, and its rounding grows by as much. (Found by the property
-    // test: forces of 2e5 N left a sum 1.2e-10 off a θ̈ of 0.15 rad/s².)
+    // test: forces of 2e5 N left a sum 1.2e-10 off a θ̈ of 0.15 rad/s².) A source's joint
+    // forces and constraint forces come from that θ̈ and λ, so their rounding grows by the
+    // same factor. (Found by the property test too: parts with forces of 3.8e6 N left a joint
+    // force sum 4.6e-8 N off its total of 6.7 N.)
     let per = nk * ns * 2;
     let cancel = cancellation(&r.constraint_force_contributions[s * per..(s + 1) * per]);
     for i in 0..n {
@@ -272,14 +275,26 @@ fn check_sums(r: &Induced, n: usize, s: usize) -> Result<(), TestCaseError> {
         for w in 0..2 {
             let (t, size) = sum(&r.joint_force_contributions, nj, 2, jj, w);
             let want = r.joint_force[(s * nj + jj) * 2 + w];
-            prop_assert!((t - want).abs() <= 1e-10 * size.max(want.abs()).max(1.0), "Φ row {}: {} vs {}", jj, t, want);
+            prop_assert!(
+                (t - want).abs() <= 1e-10 * cancel * size.max(want.abs()).max(1.0),
+                "Φ row {}: {} vs {}",
+                jj,
+                t,
+                want
+            );
         }
     }
     for ci in 0..nk {
         for w in 0..2 {
             let (t, size) = sum(&r.constraint_force_contributions, nk, 2, ci, w);
             let want = r.constraint_force[(s * nk + ci) * 2 + w];
-            prop_assert!((t - want).abs() <= 1e-10 * size.max(want.abs()).max(1.0), "λ_{}: {} vs {}", ci, t, want);
+            prop_assert!(
+                (t - want).abs() <= 1e-10 * cancel * size.max(want.abs()).max(1.0),
+                "λ_{}: {} vs {}",
+                ci,
+                t,
+                want
+            );
         }
     }
     Ok(())
