@@ -37,16 +37,7 @@ fi
 # cargo-mutants' own baseline (the unmutated tree) runs only the mutated package's tests, not
 # the suite's: a suite test that fails unmutated would then "catch" every mutant. So the suite
 # is run here first, with the same cases, and the run stops if it fails.
-#
-# MUTANTS_WARM=1 runs that baseline in target/ itself and has cargo-mutants copy target/ into
-# each build directory (--copy-target), so a mutant's first build there starts with every
-# dependency built instead of from nothing (target/ then holds a build without debug info).
-baseline_target=target/mutants-baseline
 extra=()
-if [ -n "${MUTANTS_WARM:-}" ]; then
-    baseline_target=target
-    extra+=(--copy-target=true)
-fi
 # MUTANTS_QUICK=1 is a first pass. It builds the workspace's own crates without optimisation
 # (the dependencies keep the test profile's opt-level 1): a mutant of lanes.rs, whose code
 # every test binary inlines, then builds in about 7 s instead of 26 s. And it leaves out the
@@ -61,7 +52,7 @@ if [ -n "${MUTANTS_QUICK:-}" ]; then
 fi
 if [ -z "${MUTANTS_SKIP_BASELINE:-}" ]; then
     echo "baseline: the workspace's Rust tests, unmutated" >&2
-    CARGO_TARGET_DIR="$baseline_target" cargo test -q "${quick_config[@]}" \
+    CARGO_TARGET_DIR=target/mutants-baseline cargo test -q "${quick_config[@]}" \
         --package jointload --package jointload-suite --tests \
         || { echo "the unmutated tree fails its tests: no mutant can be judged" >&2; exit 1; }
 fi
