@@ -238,8 +238,10 @@ fn cancellation(lambda: &[f64]) -> f64 {
     (lambda.iter().fold(0.0f64, |a, b| a.max(b.abs())) / 1e3).max(1.0)
 }
 
-/// Check the parts of one sample sum to its totals.
-fn check_sums(r: &Induced, n: usize, s: usize) -> Result<(), TestCaseError> {
+/// Check the parts of one sample sum to its totals. `free` is the batch's θ̈ without the
+/// constraints (forward dynamics of the same inputs, `N × n`), for the size of the terms a
+/// constrained θ̈ is the difference of.
+fn check_sums(r: &Induced, n: usize, s: usize, free: &[f64]) -> Result<(), TestCaseError> {
     let (ns, nj, nk) = (r.sources.len(), r.joints.len(), r.constraints.len());
     let sum = |v: &[f64], rows: usize, width: usize, row: usize, w: usize| -> (f64, f64) {
         let mut total = 0.0;
@@ -257,18 +259,25 @@ fn check_sums(r: &Induced, n: usize, s: usize) -> Result<(), TestCaseError> {
     // test: forces of 2e5 N left a sum 1.2e-10 off a θ̈ of 0.15 rad/s².) A source's joint
     // forces and constraint forces come from that θ̈ and λ, so their rounding grows by the
     // same factor. (Found by the property test too: parts with forces of 3.8e6 N left a joint
-    // force sum 4.6e-8 N off its total of 6.7 N.)
+    // force sum 4.6e-8 N off its total of 6.7 N.) And the constraints take away accelerations
+    // M⁻¹ Q as large as the free ones, which can be far larger than every part (small
+    // inertias): a θ̈ held near zero is then rounded at their scale. (Found by the property
+    // test: free accelerations of 2.1e4 rad/s² left a sum 1.9e-10 off a θ̈ of 4.7e-10, parts of
+    // 4.7e-10 at most.)
     let per = nk * ns * 2;
     let cancel = cancellation(&r.constraint_force_contributions[s * per..(s + 1) * per]);
+    let free = scale(&free[s * n..(s + 1) * n]);
     for i in 0..n {
         let (t, size) = sum(&r.theta_ddot_contributions, n, 1, i, 0);
         let want = r.theta_ddot[s * n + i];
         prop_assert!(
-            (t - want).abs() <= 1e-10 * cancel * size.max(want.abs()).max(1.0),
-            "θ̈_{}: {} vs {}",
+            (t - want).abs() <= cancel * (1e-10 * size.max(want.abs()).max(1.0) + 1e-12 * free),
+            "θ̈_{}: {} vs {} (parts up to {}, free θ̈ up to {})",
             i + 1,
             t,
-            want
+            want,
+            size,
+            free
         );
     }
     for jj in 0..nj {
@@ -370,7 +379,7 @@ proptest! {
         let ns = r.sources.len();
         prop_assert_eq!(ns, 3 * n + ch.n_contacts() + ch.n_muscles() + 1);
         for s in 0..case.n_samples {
-            check_sums(&r, n, s)?;
+            check_sums(&r, n, s, &fd)?;
             let x = Sample::of(&case, s, &tau);
             let thdd = &r.theta_ddot[s * n..(s + 1) * n];
             let tol = 1e-9 * scale(thdd).max(scale(&fd[s * n..(s + 1) * n]));
@@ -430,9 +439,10 @@ proptest! {
             Ok(r) => r,
             Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
         };
+        let free = forward_dynamics(ch, &batch(&case, &tau), seq()).unwrap();
         let (ns, nk) = (r.sources.len(), constraints.len());
         for s in 0..case.n_samples {
-            check_sums(&r, n, s)?;
+            check_sums(&r, n, s, &free)?;
             let x = Sample::of(&case, s, &tau);
             let thdd = &r.theta_ddot[s * n..(s + 1) * n];
             let lambda = &r.constraint_force[s * nk * 2..(s + 1) * nk * 2];
@@ -582,7 +592,7 @@ fn without_muscles_or_contacts_the_parts_still_add_up_to_forward_dynamics() {
         assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "Φ[{i}]: {got} vs {want}");
     }
     for s in 0..2 {
-        check_sums(&r, 3, s).unwrap();
+        check_sums(&r, 3, s, &fd).unwrap();
     }
 }
 
