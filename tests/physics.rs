@@ -249,7 +249,9 @@ proptest! {
                     length(&q)
                 };
                 let d1 = |h: f64| (turned(h) - turned(-h)) / (2.0 * h);
-                let dl = (4.0 * d1(1e-4) - d1(2e-4)) / 3.0;
+                // Steps of 1e-4 and 2e-4 rad left a truncation error of 1.8e-5 m on one random
+                // case (kept in the regressions file); these leave under 1e-6 m.
+                let dl = (4.0 * d1(2e-5) - d1(4e-5)) / 3.0;
                 close(out.muscle_torque[k - 1], -100.0 * dl, 100.0, "virtual work")?;
                 if !mu.spans(k) {
                     prop_assert!(out.muscle_torque[k - 1].abs() < 1e-9);
