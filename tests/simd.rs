@@ -181,3 +181,26 @@ fn the_scratch_a_thread_keeps_serves_only_a_chain_of_its_shape() {
         .unwrap()
     });
 }
+
+/// The cosine's 1 − z/2 is summed with its rounding error carried (w = 1 − z/2, then
+/// w + ((1 − w) − z/2) + …, as in the fdlibm kernel): without it every result stays within an
+/// ulp, but more of them are off by one (the sine too: it is the cosine's polynomial in odd
+/// quadrants). Over 400,000 points of ±2,469 rad the mean distance from the library's results
+/// is 0.161 ulp for the cosine and 0.159 for the sine, measured; with w = 1 + z/2, the same
+/// sum in exact arithmetic, it is 0.198 and 0.197.
+#[test]
+fn sin_cos_keeps_the_rounding_of_the_cosine_s_leading_terms() {
+    let xs: Vec<f64> = (0..400_000).map(|i| (i as f64 - 200_000.0) * 0.0123456789).collect();
+    let (mut sum_s, mut sum_c) = (0.0, 0.0);
+    for chunk in xs.chunks(LANES) {
+        let (s, c) = sin_cos(F(chunk.try_into().unwrap()));
+        for (i, &x) in chunk.iter().enumerate() {
+            let (rs, rc) = x.sin_cos();
+            sum_s += ulps(s.0[i], rs).min(1.0);
+            sum_c += ulps(c.0[i], rc).min(1.0);
+        }
+    }
+    let (mean_s, mean_c) = (sum_s / xs.len() as f64, sum_c / xs.len() as f64);
+    eprintln!("mean distance from the library: sin {mean_s:.4} ulp, cos {mean_c:.4} ulp");
+    assert!(mean_c < 0.18 && mean_s < 0.18, "sin {mean_s} ulp, cos {mean_c} ulp");
+}

@@ -193,13 +193,6 @@ fn large_lanes(x: F, mut s: F, mut c: F, large: f64) -> (F, F) {
     (s, c)
 }
 
-/// [`sin_cos`] of one number: the same bits as in a lane of the vectorised kernel.
-#[inline]
-pub fn sin_cos_one(x: f64) -> (f64, f64) {
-    let (s, c) = sin_cos(F::splat(x));
-    (s.0[0], c.0[0])
-}
-
 /// The number type of a stage: one sample (`f64`) or a block of samples ([`F`]).
 pub trait Lane:
     Copy
