@@ -39,14 +39,21 @@ fi
 # is run here first, with the same cases, and the run stops if it fails.
 extra=()
 # MUTANTS_QUICK=1 is a first pass. It builds the workspace's own crates without optimisation
-# (the dependencies keep the test profile's opt-level 1): a mutant of lanes.rs, whose code
-# every test binary inlines, then builds in about 7 s instead of 26 s. And it leaves out the
-# eight tests that take most of a mutant's test time (each over 0.4 s: large batches on
-# several threads, a trajectory of static optimisation, the interruption timings). A mutant
-# one of the other tests catches is caught by the suite; the ones it misses must be run again
-# without MUTANTS_QUICK, by name (--re), and only that second run counts them.
+# (the dependencies keep their test-profile settings): a mutant of lanes.rs, whose code every
+# test binary inlines, then builds in about 7 s instead of 26 s. And it leaves out the eight
+# tests that take most of a mutant's test time (each over 0.4 s: large batches on several
+# threads, a trajectory of static optimisation, the interruption timings). A mutant one of
+# the other tests catches is caught by the suite; the ones it misses must be run again
+# without MUTANTS_QUICK, by name, and only that second run counts them:
+#
+#   MUTANTS_QUICK=1 bash scripts/mutants.sh -f FILE -o quick
+#   bash scripts/mutants.sh -f FILE -o full \
+#       --re "^(?:$(sed 's/[^A-Za-z0-9]/./g' quick/mutants.out/missed.txt | paste -sd'|'))\$"
+#   python3 scripts/mutants-score.py quick/mutants.out full/mutants.out   # the last run wins
+quick=""
+[ "${MUTANTS_QUICK:-}" = 1 ] && quick=1
 quick_config=()
-if [ -n "${MUTANTS_QUICK:-}" ]; then
+if [ -n "$quick" ]; then
     export CARGO_PROFILE_TEST_OPT_LEVEL=0
     quick_config=(--config 'profile.test.package."*".opt-level=1')
 fi
@@ -56,7 +63,7 @@ if [ -z "${MUTANTS_SKIP_BASELINE:-}" ]; then
         --package jointload --package jointload-suite --tests \
         || { echo "the unmutated tree fails its tests: no mutant can be judged" >&2; exit 1; }
 fi
-if [ -n "${MUTANTS_QUICK:-}" ]; then
+if [ -n "$quick" ]; then
     extra+=(--cargo-arg=--config --cargo-arg='profile.test.package."*".opt-level=1' --cargo-test-arg=--)
     for slow in threads_give_bit_identical joint_subsets_and_threads_give_the_same_entries \
         trajectory_through_changing_active_sets_is_optimal_everywhere \

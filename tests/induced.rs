@@ -257,8 +257,8 @@ fn check_sums(r: &Induced, n: usize, s: usize, free: &[f64]) -> Result<(), TestC
     // near-singular constraint; the loads here are under 1 kN) it is a difference of terms
     // that much larger than itself, and its rounding grows by as much. (Found by the property
     // test: forces of 2e5 N left a sum 1.2e-10 off a θ̈ of 0.15 rad/s².) A source's joint
-    // forces and constraint forces come from that θ̈ and λ, so their rounding grows by the
-    // same factor. (Found by the property test too: parts with forces of 3.8e6 N left a joint
+    // forces come from that θ̈ and λ, so their rounding grows by the same factor; the
+    // constraint forces' own rounding is relative to the largest part, which `size` is. (Found by the property test too: parts with forces of 3.8e6 N left a joint
     // force sum 4.6e-8 N off its total of 6.7 N.) And the constraints take away accelerations
     // M⁻¹ Q as large as the free ones, which can be far larger than every part (small
     // inertias): a θ̈ held near zero is then rounded at their scale. (Found by the property
@@ -297,13 +297,7 @@ fn check_sums(r: &Induced, n: usize, s: usize, free: &[f64]) -> Result<(), TestC
         for w in 0..2 {
             let (t, size) = sum(&r.constraint_force_contributions, nk, 2, ci, w);
             let want = r.constraint_force[(s * nk + ci) * 2 + w];
-            prop_assert!(
-                (t - want).abs() <= 1e-10 * cancel * size.max(want.abs()).max(1.0),
-                "λ_{}: {} vs {}",
-                ci,
-                t,
-                want
-            );
+            prop_assert!((t - want).abs() <= 1e-10 * size.max(want.abs()).max(1.0), "λ_{}: {} vs {}", ci, t, want);
         }
     }
     Ok(())
