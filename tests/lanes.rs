@@ -94,6 +94,7 @@ fn load_rows_reads_the_window_of_each_valid_row_and_flags_non_finite_values() {
 
 /// The rows `b` should hold after writing `value(k)` (`width` values of `stride` numbers each,
 /// number `c` of value `k` taken from `pick(k, c, lane)`) at `offset` of rows `o0..o0 + valid`.
+#[allow(clippy::too_many_arguments)] // the arguments of the stores it mirrors, and the picker
 fn expected(
     len: usize,
     o0: usize,
