@@ -368,6 +368,25 @@ fn a_link_without_rotational_inertia_is_a_singular_model() {
     assert!(inverse_dynamics(&chain, &Inputs::new(&th, &th, &th), &Options::default()).is_ok());
 }
 
+/// A link without inertia of its own, its mass on the joint and length 0 turns without
+/// moving the links distal to it either: singular, and the message says which of the two
+/// cases it is (length 0 with mass beyond, or nothing distal).
+#[test]
+fn the_singular_model_message_names_the_missing_length_or_the_missing_distal_mass() {
+    let mut spec = leg();
+    spec.links.insert(1, Link::new("pivot", 0.0, 1.0, [0.0, 0.0], 0.0));
+    let chain = Chain::new(spec).unwrap();
+    let e = forward_dynamics(&chain, &Inputs::state(&[0.1, 0.2, 0.3], &[0.0; 3]), seq()).unwrap_err();
+    assert!(matches!(e, Error::SingularMassMatrix { index: 1, sample: None, .. }), "{e}");
+    assert!(e.to_string().ends_with("(inertia 0, centre of mass on the joint, length 0)"), "{e}");
+
+    let mut spec = leg();
+    spec.links.push(Link::new("point", 0.1, 1.0, [0.0, 0.0], 0.0));
+    let chain = Chain::new(spec).unwrap();
+    let e = forward_dynamics(&chain, &Inputs::state(&[0.1, 0.2, 0.3], &[0.0; 3]), seq()).unwrap_err();
+    assert!(e.to_string().ends_with("(inertia 0, centre of mass on the joint and nothing distal to it)"), "{e}");
+}
+
 /// Two links without rotational inertia: link 1's mass sits on joint 1, link 2's is a point
 /// mass 0.5 m along it. With link 2 in line with link 1 (θ_2 = θ_1), turning joint 1 and
 /// turning joint 2 move that mass along the same direction, and link 1's mass not at all:
