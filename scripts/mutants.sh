@@ -57,10 +57,23 @@ if [ -n "$quick" ]; then
     export CARGO_PROFILE_TEST_OPT_LEVEL=0
     quick_config=(--config 'profile.test.package."*".opt-level=1')
 fi
+# MUTANTS_TESTS="optimisation" builds and runs only those test binaries of tests/ (names
+# separated by spaces) for each mutant, instead of every one. That is the whole suite for a
+# file whose code only those binaries reach: optimisation.rs is called by static optimisation
+# alone, and only tests/optimisation.rs calls static optimisation (check with grep before
+# using it for another file). A mutant of it then builds and tests in about 6 s instead of
+# about 25 s. Unlike MUTANTS_QUICK, its counts stand without a second run.
+selected=(--tests)
+if [ -n "${MUTANTS_TESTS:-}" ]; then
+    selected=()
+    for t in $MUTANTS_TESTS; do selected+=(--test "$t"); done
+fi
+targets=()
+for a in "${selected[@]}"; do targets+=("--cargo-arg=$a"); done
 if [ -z "${MUTANTS_SKIP_BASELINE:-}" ]; then
-    echo "baseline: the workspace's Rust tests, unmutated" >&2
+    echo "baseline: the workspace's Rust tests (${selected[*]}), unmutated" >&2
     CARGO_TARGET_DIR=target/mutants-baseline cargo test -q "${quick_config[@]}" \
-        --package jointload --package jointload-suite --tests \
+        --package jointload --package jointload-suite "${selected[@]}" \
         || { echo "the unmutated tree fails its tests: no mutant can be judged" >&2; exit 1; }
 fi
 if [ -n "$quick" ]; then
@@ -73,7 +86,7 @@ if [ -n "$quick" ]; then
     done
 fi
 cargo mutants --package jointload \
-    --test-package jointload --test-package jointload-suite --cargo-arg=--tests \
+    --test-package jointload --test-package jointload-suite "${targets[@]}" \
     --exclude crates/jointload/src/paper.rs \
     --minimum-test-timeout 120 \
     "${extra[@]}" "$@"
