@@ -444,6 +444,55 @@ fn a_singular_lane_is_nan_and_reported_only_if_real() {
     }
 }
 
+/// The dense factorisation of a block of four 3 × 3 matrices, one per lane, that only read
+/// their lower triangle (the upper one holds −5, which must neither be read nor changed):
+///
+/// - lane 0: well conditioned but of size 1e-9 (a light link): factored, not reported;
+/// - lane 1: pivot 1 is 1e-14 of its diagonal entry 1 + 1e-14 (rows 0 and 1 nearly equal):
+///   singular at 1, and only reported there although pivot 2 is then NaN too;
+/// - lane 2: a zero first entry: singular at 0 (a pivot equal to the tolerance is not
+///   positive), reported once although every later pivot is NaN;
+/// - lane 3: well conditioned of size 1: factored.
+///
+/// The oracle: L Lᵀ equals the lower triangle in lanes 0 and 3, and the reports are the
+/// first pivot at or below 1e-12 of its diagonal entry in each lane, which the matrices
+/// above have by construction.
+#[test]
+fn cholesky_factors_each_lane_and_reports_only_its_first_singular_pivot() {
+    use jointload::lanes::{Lane, F, LANES};
+    use jointload::stages::mass_matrix as mm;
+    let n = 3;
+    let spd = [[4.0, 0.0, 0.0], [1.0, 3.0, 0.0], [0.5, -1.0, 2.0]];
+    let lower: [[[f64; 3]; 3]; LANES] = [
+        spd.map(|row| row.map(|v| v * 1e-9)),
+        [[1.0, 0.0, 0.0], [1.0, 1.0 + 1e-14, 0.0], [0.0, 0.0, 1.0]],
+        [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.5, 1.0]],
+        spd,
+    ];
+    let mut a: Vec<F> =
+        (0..n * n).map(|e| F::from_fn(|l| if e % n <= e / n { lower[l][e / n][e % n] } else { -5.0 })).collect();
+    let mut reports = vec![];
+    mm::cholesky(&mut a, n, |k, lane| reports.push((k, lane)));
+    assert_eq!(reports, [(0, 2), (1, 1)], "(pivot, lane) of each report");
+    for l in 0..LANES {
+        for i in 0..n {
+            for j in i + 1..n {
+                assert_eq!(a[i * n + j].get(l), -5.0, "lane {l}: upper entry ({i}, {j}) changed");
+            }
+        }
+    }
+    for l in [0, 3] {
+        for i in 0..n {
+            for j in 0..=i {
+                let llt: f64 = (0..=j).map(|p| a[i * n + p].get(l) * a[j * n + p].get(l)).sum();
+                let want = lower[l][i][j];
+                assert!((llt - want).abs() <= 1e-14 * lower[l][0][0], "lane {l} ({i}, {j}): L Lᵀ {llt} against {want}");
+            }
+        }
+    }
+    assert!(a[n + 1].get(1).is_nan() && a[0].get(2).is_nan(), "the singular pivots are NaN");
+}
+
 #[test]
 fn nan_in_one_sample_stays_in_that_sample() {
     let case: Case = jointload_suite::seeded_case(4, 9, true, 3);
