@@ -62,9 +62,16 @@ fi
 # file whose code only those binaries reach: optimisation.rs is called by static optimisation
 # alone, and only tests/optimisation.rs calls static optimisation (check with grep before
 # using it for another file). A mutant of it then builds and tests in about 6 s instead of
-# about 25 s. Unlike MUTANTS_QUICK, its counts stand without a second run.
+# about 25 s. Unlike MUTANTS_QUICK, its counts stand without a second run. Choose the file
+# with -f, not --re: cargo-mutants 27.1 applies neither --re nor --exclude-re to its
+# struct-field deletion mutants (its issue #632), so a --re run would also test those of
+# every other file, against too few tests.
 selected=(--tests)
 if [ -n "${MUTANTS_TESTS:-}" ]; then
+    case " $* " in
+        *" -f "* | *" --file "* | *" --file="*) ;;
+        *) echo "MUTANTS_TESTS needs the file(s) named with -f (see the comment above)" >&2; exit 2 ;;
+    esac
     selected=()
     for t in $MUTANTS_TESTS; do selected+=(--test "$t"); done
 fi
