@@ -407,7 +407,8 @@ fn a_posture_with_a_singular_mass_matrix_is_reported_with_its_sample() {
 
 /// In a block of four, a lane in a singular posture is NaN and the others are solved as
 /// usual; it is reported only when it is a real sample of the batch (not padding of a
-/// partial block).
+/// partial block) whose inputs are finite (a non-finite one is NaN for that reason, which
+/// the caller reports). The same holds for the O(n) solve and the dense one.
 #[test]
 fn a_singular_lane_is_nan_and_reported_only_if_real() {
     use jointload::lanes::{Lane, F, LANES};
@@ -419,44 +420,42 @@ fn a_singular_lane_is_nan_and_reported_only_if_real() {
     .unwrap();
     // Lane 2 aligned (θ_2 = θ_1): singular; the others not.
     let th = [[0.3, 1.2], [0.1, -0.9], [0.4, 0.4], [-0.5, 0.7]];
-    for valid in [2, 3, 4] {
-        let mut ws = Workspace::<F>::new(&chain);
-        for i in 0..2 {
-            ws.th[i] = F::from_fn(|l| th[l][i]);
-        }
-        body_loads::positions(&mut ws, &chain);
-        for i in 1..=2 {
-            ws.r[i] = kinematics::offset(ws.u[i], chain.coms()[i]);
-        }
-        ws.rhs[0] = F::splat(1.0);
-        ws.rhs[1] = F::splat(-2.0);
-        let mu = mm::suffix_masses(&chain);
-        let r = mm::solve_chain(&mut ws, &chain, &mu, 40, valid);
-        if valid > 2 {
-            assert!(matches!(r, Err(Error::SingularMassMatrix { sample: Some(42), .. })), "{r:?}");
-        } else {
-            assert!(r.is_ok(), "{r:?}");
-        }
-        for l in 0..LANES {
-            let x = [ws.rhs[0].get(l), ws.rhs[1].get(l)];
-            assert_eq!(x.iter().all(|v| v.is_nan()), l == 2, "lane {l}: {x:?}");
+    let mu = mm::suffix_masses(&chain);
+    for dense in [false, true] {
+        for (valid, bad_lane) in [(2, None), (3, None), (4, None), (4, Some(2))] {
+            let mut ws = Workspace::<F>::new(&chain);
+            for i in 0..2 {
+                ws.th[i] = F::from_fn(|l| th[l][i]);
+            }
+            if let Some(b) = bad_lane {
+                ws.bad.set(b, f64::NAN);
+            }
+            body_loads::positions(&mut ws, &chain);
+            for i in 1..=2 {
+                ws.r[i] = kinematics::offset(ws.u[i], chain.coms()[i]);
+            }
+            ws.rhs[0] = F::splat(1.0);
+            ws.rhs[1] = F::splat(-2.0);
+            let r = if dense {
+                mm::assemble(&mut ws, &chain, &mu);
+                mm::factor_and_solve(&mut ws, &chain, 40, valid)
+            } else {
+                mm::solve_chain(&mut ws, &chain, &mu, 40, valid)
+            };
+            let case = format!("dense {dense}, valid {valid}, bad lane {bad_lane:?}");
+            if valid > 2 && bad_lane.is_none() {
+                assert!(matches!(r, Err(Error::SingularMassMatrix { sample: Some(42), .. })), "{case}: {r:?}");
+            } else {
+                assert!(r.is_ok(), "{case}: {r:?}");
+            }
+            for l in 0..LANES {
+                let x = [ws.rhs[0].get(l), ws.rhs[1].get(l)];
+                assert_eq!(x.iter().all(|v| v.is_nan()), l == 2, "{case}, lane {l}: {x:?}");
+            }
         }
     }
 }
 
-/// The dense factorisation of a block of four 3 × 3 matrices, one per lane, that only read
-/// their lower triangle (the upper one holds −5, which must neither be read nor changed):
-///
-/// - lane 0: well conditioned but of size 1e-9 (a light link): factored, not reported;
-/// - lane 1: pivot 1 is 1e-14 of its diagonal entry 1 + 1e-14 (rows 0 and 1 nearly equal):
-///   singular at 1, and only reported there although pivot 2 is then NaN too;
-/// - lane 2: a zero first entry: singular at 0 (a pivot equal to the tolerance is not
-///   positive), reported once although every later pivot is NaN;
-/// - lane 3: well conditioned of size 1: factored.
-///
-/// The oracle: L Lᵀ equals the lower triangle in lanes 0 and 3, and the reports are the
-/// first pivot at or below 1e-12 of its diagonal entry in each lane, which the matrices
-/// above have by construction.
 #[test]
 fn cholesky_factors_each_lane_and_reports_only_its_first_singular_pivot() {
     use jointload::lanes::{Lane, F, LANES};
