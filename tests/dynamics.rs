@@ -387,6 +387,39 @@ fn the_singular_model_message_names_the_missing_length_or_the_missing_distal_mas
     assert!(e.to_string().ends_with("(inertia 0, centre of mass on the joint and nothing distal to it)"), "{e}");
 }
 
+/// The O(n) factorisation judges each pivot against its diagonal entry. A pivot of 0 against
+/// a diagonal entry of 0 (a link that moves no mass: the model check rejects it before any
+/// batch, so the stage is called directly here) is singular. A light chain (1 g, 1 cm links:
+/// M of order 1e-8 kg·m²) is not: its forward dynamics is solved, and inverse dynamics of
+/// the accelerations found gives back the applied torques.
+#[test]
+fn the_linear_time_factor_judges_each_pivot_against_its_diagonal_entry() {
+    use jointload::stages::{body_loads, kinematics, mass_matrix as mm, Workspace};
+    let mut spec = leg();
+    spec.links.push(Link::new("point", 0.1, 1.0, [0.0, 0.0], 0.0));
+    let chain = Chain::new(spec).unwrap();
+    let mut ws = Workspace::<f64>::new(&chain);
+    ws.th[..3].copy_from_slice(&[0.1, 0.2, 0.3]);
+    body_loads::positions(&mut ws, &chain);
+    for i in 1..=3 {
+        ws.r[i] = kinematics::offset(ws.u[i], chain.coms()[i]);
+    }
+    let r = mm::solve_chain(&mut ws, &chain, &mm::suffix_masses(&chain), 7, 1);
+    assert!(matches!(&r, Err(Error::SingularMassMatrix { index: 2, sample: Some(7), .. })), "{r:?}");
+
+    let (l, m) = (0.01, 1e-3);
+    let links = (0..3).map(|i| Link::new(format!("phalanx{i}"), l, m, [l / 2.0, 0.0], m * l * l / 12.0)).collect();
+    let chain = Chain::new(ChainSpec { links, ..Default::default() }).unwrap();
+    let n_samples = 9;
+    let wave = |k: usize, a: f64| (0..n_samples * 3).map(|i| a * ((i * 7 + k) as f64 * 0.37).sin()).collect::<Vec<_>>();
+    let (th, thd, tau) = (wave(0, 1.5), wave(1, 3.0), wave(2, 2e-5));
+    let a = forward_dynamics(&chain, &Inputs::state(&th, &thd).joint_torque(&tau), seq()).unwrap();
+    let back = inverse_dynamics(&chain, &Inputs::new(&th, &thd, &a), &Options::default()).unwrap();
+    for (x, y) in back.joint_torque.iter().zip(&tau) {
+        assert!((x - y).abs() <= 1e-9 * scale(&tau), "{x} vs {y}");
+    }
+}
+
 /// Two links without rotational inertia: link 1's mass sits on joint 1, link 2's is a point
 /// mass 0.5 m along it. With link 2 in line with link 1 (θ_2 = θ_1), turning joint 1 and
 /// turning joint 2 move that mass along the same direction, and link 1's mass not at all:
@@ -444,7 +477,11 @@ fn a_singular_lane_is_nan_and_reported_only_if_real() {
             };
             let case = format!("dense {dense}, valid {valid}, bad lane {bad_lane:?}");
             if valid > 2 && bad_lane.is_none() {
-                assert!(matches!(r, Err(Error::SingularMassMatrix { sample: Some(42), .. })), "{case}: {r:?}");
+                // Aligned, the second link's acceleration is the one no load determines.
+                assert!(
+                    matches!(&r, Err(Error::SingularMassMatrix { sample: Some(42), index: 1, link, .. }) if link == "b"),
+                    "{case}: {r:?}"
+                );
             } else {
                 assert!(r.is_ok(), "{case}: {r:?}");
             }
