@@ -74,6 +74,9 @@ if [ -n "${MUTANTS_TESTS:-}" ]; then
     esac
     selected=()
     for t in $MUTANTS_TESTS; do selected+=(--test "$t"); done
+    # cargo-mutants' own baseline builds the mutated package's tests only, which has no test
+    # binaries of tests/: it would fail. The script's baseline below runs the selected ones.
+    extra+=(--baseline=skip --timeout 120)
 fi
 targets=()
 for a in "${selected[@]}"; do targets+=("--cargo-arg=$a"); done
