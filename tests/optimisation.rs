@@ -8,7 +8,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use jointload::dynamics::moment_arms;
-use jointload::optimisation::{static_optimization, MaxForces, Settings, Status};
+use jointload::optimisation::{solve, static_optimization, MaxForces, Qp, Settings, Status, Work, STATUS};
 use jointload::{Chain, ChainSpec, Error, Inputs, Link, Muscle, Parallelism};
 use jointload_suite::{arb_case, Case};
 use nalgebra::{DMatrix, DVector};
@@ -638,10 +638,28 @@ fn bad_settings_are_typed_errors() {
     assert_eq!(ok.status, vec![0.0]);
     let e = static_optimization(&chain, &inputs, &Settings { exponent: 0.5, ..s }).unwrap_err();
     assert!(e.to_string().starts_with("exponent: expected a finite number >= 1"), "{e}");
-    let bad = [-3.0];
-    let e =
-        static_optimization(&chain, &inputs, &Settings { max_forces: MaxForces::PerMuscle(&bad), ..s }).unwrap_err();
-    assert!(e.to_string().contains("max_forces: expected finite values > 0"), "{e}");
+    for bad in [-3.0, 0.0] {
+        let bad = [bad];
+        let e = static_optimization(&chain, &inputs, &Settings { max_forces: MaxForces::PerMuscle(&bad), ..s })
+            .unwrap_err();
+        assert!(e.to_string().contains("max_forces: expected finite values > 0"), "{e}");
+        let e = static_optimization(&chain, &inputs, &Settings { weights: Some(&bad), ..s }).unwrap_err();
+        assert!(e.to_string().contains("weights: expected finite values > 0"), "{e}");
+        let reserves = [10.0, bad[0]];
+        let e = static_optimization(&chain, &inputs, &Settings { reserves: Some(&reserves), ..s }).unwrap_err();
+        assert!(e.to_string().contains("reserves: expected finite values > 0"), "{e}");
+    }
+    // Joint 2, which no muscle of the model spans, is no error when a reserve can carry its
+    // torque or when the moment arms given have a muscle span it.
+    let reserves = [10.0, 10.0];
+    let ok = static_optimization(&chain, &inputs, &Settings { reserves: Some(&reserves), ..s }).unwrap();
+    assert_eq!(ok.status, vec![0.0]);
+    // (Then it is one muscle for two joints whose gravity torques, 4.905 and 0.981 N·m with
+    // both links level, are not in the ratio 0.05 : 0.02 of its arms: infeasible, a status
+    // of the sample and not an error of the model.)
+    let arms = [0.05, 0.02];
+    let so = static_optimization(&chain, &inputs, &Settings { moment_arms: Some(&arms), ..s }).unwrap();
+    assert_eq!(so.status, vec![Status::Infeasible as u8 as f64]);
     let t = [1.0];
     let e = static_optimization(&chain, &inputs.muscle_forces(&t), &s).unwrap_err();
     assert!(matches!(e, Error::UnusedInput { argument: "muscle_forces", .. }), "{e}");
@@ -778,5 +796,70 @@ fn the_balanced_torques_are_inverse_dynamics_with_every_load() {
         for (s, (a, b)) in so.joint_torque.iter().zip(&id.joint_torque).enumerate() {
             assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{links} links, value {s}: {a} vs {b}");
         }
+    }
+}
+
+/// The status names are the ones the results document, in the order of the codes.
+#[test]
+fn each_status_is_named_by_its_code() {
+    let named = [
+        (Status::Optimal, "optimal"),
+        (Status::Infeasible, "infeasible"),
+        (Status::MaxIterations, "max_iterations"),
+        (Status::NonFiniteInput, "non_finite_input"),
+    ];
+    for (code, (status, name)) in named.into_iter().enumerate() {
+        assert_eq!(status as usize, code);
+        assert_eq!((status.name(), STATUS[code]), (name, name));
+    }
+}
+
+/// A p = 2 problem without reserves, of `rows` joints, its moment arms by muscle (`at`).
+fn quadratic(rows: usize, at: Vec<f64>, b: Vec<f64>, fmax: Vec<f64>) -> Qp {
+    let m = fmax.len();
+    let mut qp = Qp {
+        rows,
+        vars: m,
+        muscles: m,
+        at,
+        b,
+        weight: vec![1.0; m],
+        scale: fmax,
+        exponent: 2.0,
+        quadratic: true,
+        offset: vec![0.0; m],
+        prox: false,
+        curv: vec![],
+        colmax: vec![],
+    };
+    qp.curvatures();
+    qp.column_sizes();
+    qp
+}
+
+/// One solver `Work` serves problems of other sizes in turn (a worker keeps one). The
+/// two-joint problem has one muscle per joint, so its forces are x_i = b_i / r_i, and its
+/// multipliers follow from stationarity: x_i minimises (x / F_i)² − r_i λ_i x, so
+/// λ_i = 2 x_i / (r_i F_i²).
+#[test]
+fn one_work_serves_problems_of_other_sizes() {
+    let one_joint = quadratic(1, vec![0.04, 0.02], vec![10.0], vec![1000.0, 800.0]);
+    let (r, b, f) = ([0.05, 0.03], [12.0, 9.0], [1000.0, 800.0]);
+    let two_joints = quadratic(2, vec![r[0], 0.0, 0.0, r[1]], b.to_vec(), f.to_vec());
+    let want: Vec<f64> = (0..2).map(|i| 2.0 * (b[i] / r[i]) / (r[i] * f[i] * f[i])).collect();
+    let mut w = Work::default();
+    let mut first = [0.0];
+    assert_eq!(solve(&one_joint, &mut first, &mut w).0, Status::Optimal);
+    for _ in 0..2 {
+        w.forget();
+        let mut lambda = [0.0; 2];
+        assert_eq!(solve(&two_joints, &mut lambda, &mut w).0, Status::Optimal);
+        for i in 0..2 {
+            assert!((lambda[i] - want[i]).abs() <= 1e-12 * want[i], "λ {lambda:?} against {want:?}");
+        }
+        w.forget();
+        let mut again = [0.0];
+        assert_eq!(solve(&one_joint, &mut again, &mut w).0, Status::Optimal);
+        assert!((again[0] - first[0]).abs() <= 1e-12 * first[0].abs(), "{again:?} against {first:?}");
     }
 }
