@@ -420,18 +420,9 @@ fn other_exponents_rarely_stop_at_the_iteration_limit() {
     assert!(stopped * 50 <= total, "{stopped} of {total} samples stopped at the iteration limit");
 }
 
-/// A smooth, densely sampled motion in which muscles reach and leave their bounds: each
-/// sample starts from the previous one's active set, and every sample must still be the
-/// enumerated optimum, including those where the set changes (where a prediction accepted on
-/// a loose test would be off by the overshoot).
-/// A smooth trajectory whose active sets change (bounds reached and left), with the bounds of
-/// the model or given per sample (scaled smoothly, as force-length-velocity scaling would):
-/// every sample's forces, activations, reserve torques and cost are the exhaustive
-/// enumeration's. Most samples here are settled by the previous sample's active set, four at
-/// a time, so this checks that path against an independent solver at every sample.
-#[test]
-fn trajectory_through_changing_active_sets_is_optimal_everywhere() {
-    let chain = Chain::new(ChainSpec {
+/// A two-joint leg with five muscles (one of them biarticular).
+fn swing() -> Chain {
+    Chain::new(ChainSpec {
         links: vec![Link::new("thigh", 0.45, 8.0, [0.2, 0.0], 0.15), Link::new("shank", 0.45, 4.0, [0.2, 0.0], 0.07)],
         muscles: vec![
             Muscle::new("flexor", ("base", [0.0, 0.05]), ("thigh", [0.1, 0.02])).with_max_force(1500.0),
@@ -443,17 +434,63 @@ fn trajectory_through_changing_active_sets_is_optimal_everywhere() {
         gravity: [0.0, -9.81],
         ..Default::default()
     })
-    .unwrap();
-    let (big_n, n, m) = (3000, 2, 5);
+    .unwrap()
+}
+
+/// `big_n` samples of one period of a swing large and fast enough to saturate the weaker
+/// muscles of [`swing`] at times: θ, θ̇, θ̈.
+fn swing_motion(big_n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let (mut th, mut thd, mut thdd) = (vec![], vec![], vec![]);
     let w = 2.0 * std::f64::consts::PI;
     for s in 0..big_n {
         let t = s as f64 / big_n as f64;
-        // A swing large and fast enough to saturate the weaker muscles at times.
         th.extend([-1.2 + 1.1 * (w * t).sin(), 0.9 * (2.0 * w * t + 0.5).sin()]);
         thd.extend([1.1 * w * (w * t).cos(), 1.8 * w * (2.0 * w * t + 0.5).cos()]);
         thdd.extend([-1.1 * w * w * (w * t).sin(), -3.6 * w * w * (2.0 * w * t + 0.5).sin()]);
     }
+    (th, thd, thdd)
+}
+
+/// Each chunk of 256 samples starts cold (zero multipliers, no active set known), so that
+/// the estimates do not depend on how a batch is split among threads: the samples of a
+/// chunk get the same estimates, bit for bit, and the same iteration counts as in a batch of
+/// their own.
+#[test]
+fn each_chunk_of_a_batch_gives_what_it_gives_alone() {
+    let (chain, m) = (swing(), 5);
+    let (th, thd, thdd) = swing_motion(3 * 256);
+    let reserves = [30.0, 30.0];
+    let settings = Settings { reserves: Some(&reserves), parallelism: seq(), ..Default::default() };
+    let whole = static_optimization(&chain, &Inputs::new(&th, &thd, &thdd), &settings).unwrap();
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for c in 1..3 {
+        let (a, b) = (c * 256, (c + 1) * 256);
+        let alone = static_optimization(
+            &chain,
+            &Inputs::new(&th[2 * a..2 * b], &thd[2 * a..2 * b], &thdd[2 * a..2 * b]),
+            &settings,
+        )
+        .unwrap();
+        assert_eq!(bits(&whole.muscle_forces[a * m..b * m]), bits(&alone.muscle_forces), "chunk {c}: forces");
+        assert_eq!(bits(&whole.iterations[a..b]), bits(&alone.iterations), "chunk {c}: iterations");
+    }
+}
+
+/// A smooth, densely sampled motion in which muscles reach and leave their bounds: each
+/// sample starts from the previous one's active set, and every sample must still be the
+/// enumerated optimum, including those where the set changes (where a prediction accepted on
+/// a loose test would be off by the overshoot).
+/// A smooth trajectory whose active sets change (bounds reached and left), with the bounds of
+/// the model or given per sample (scaled smoothly, as force-length-velocity scaling would):
+/// every sample's forces, activations, reserve torques and cost are the exhaustive
+/// enumeration's. Most samples here are settled by the previous sample's active set, four at
+/// a time, so this checks that path against an independent solver at every sample.
+#[test]
+fn trajectory_through_changing_active_sets_is_optimal_everywhere() {
+    let chain = swing();
+    let (big_n, n, m) = (3000, 2, 5);
+    let (th, thd, thdd) = swing_motion(big_n);
+    let w = 2.0 * std::f64::consts::PI;
     let reserves = [30.0, 30.0];
     let model_max = [1500.0, 1200.0, 900.0, 1100.0, 400.0];
     let scaled: Vec<f64> = (0..big_n * m)
@@ -837,29 +874,45 @@ fn quadratic(rows: usize, at: Vec<f64>, b: Vec<f64>, fmax: Vec<f64>) -> Qp {
     qp
 }
 
-/// One solver `Work` serves problems of other sizes in turn (a worker keeps one). The
-/// two-joint problem has one muscle per joint, so its forces are x_i = b_i / r_i, and its
-/// multipliers follow from stationarity: x_i minimises (x / F_i)² − r_i λ_i x, so
-/// λ_i = 2 x_i / (r_i F_i²).
+/// One solver `Work` serves problems of other sizes in turn (a worker keeps one), each
+/// solved as it is on its own, with multipliers that follow from stationarity: x_m minimises
+/// (x / F_m)² − λ·R_m x, so x_m = λ·R_m F_m² / 2.
+///
+/// - one joint, muscles with arms r_m and no bound active: Σ r_m x_m = b gives
+///   λ = 2 b / Σ r_m² F_m²;
+/// - k joints, one muscle each (arm r_i): x_i = b_i / r_i, λ_i = 2 x_i / (r_i F_i²). With 10
+///   joints the problem is past the row counts the solver has unrolled copies for (1 to 9).
 #[test]
 fn one_work_serves_problems_of_other_sizes() {
-    let one_joint = quadratic(1, vec![0.04, 0.02], vec![10.0], vec![1000.0, 800.0]);
-    let (r, b, f) = ([0.05, 0.03], [12.0, 9.0], [1000.0, 800.0]);
-    let two_joints = quadratic(2, vec![r[0], 0.0, 0.0, r[1]], b.to_vec(), f.to_vec());
-    let want: Vec<f64> = (0..2).map(|i| 2.0 * (b[i] / r[i]) / (r[i] * f[i] * f[i])).collect();
+    let one_joint = |r: &[f64], b: f64, f: &[f64]| {
+        let lambda = 2.0 * b / r.iter().zip(f).map(|(r, f)| r * r * f * f).sum::<f64>();
+        (quadratic(1, r.to_vec(), vec![b], f.to_vec()), vec![lambda])
+    };
+    let diagonal = |k: usize| {
+        let r: Vec<f64> = (0..k).map(|i| 0.03 + 0.01 * i as f64).collect();
+        let b: Vec<f64> = (0..k).map(|i| 5.0 + i as f64).collect();
+        let f: Vec<f64> = (0..k).map(|i| 800.0 + 50.0 * i as f64).collect();
+        let at = (0..k * k).map(|e| if e / k == e % k { r[e / k] } else { 0.0 }).collect();
+        let lambda = (0..k).map(|i| 2.0 * (b[i] / r[i]) / (r[i] * f[i] * f[i])).collect();
+        (quadratic(k, at, b, f), lambda)
+    };
+    // Every change of size in turn: rows only, muscles only, both, and back.
+    let problems = [
+        one_joint(&[0.04, 0.02], 10.0, &[1000.0, 800.0]),
+        diagonal(2),
+        one_joint(&[0.04, 0.02], 10.0, &[1000.0, 800.0]),
+        one_joint(&[0.04, 0.02, 0.05], 10.0, &[1000.0, 800.0, 600.0]),
+        diagonal(10),
+        diagonal(3),
+        one_joint(&[0.04, 0.02], 10.0, &[1000.0, 800.0]),
+    ];
     let mut w = Work::default();
-    let mut first = [0.0];
-    assert_eq!(solve(&one_joint, &mut first, &mut w).0, Status::Optimal);
-    for _ in 0..2 {
+    for (p, (qp, want)) in problems.iter().enumerate() {
         w.forget();
-        let mut lambda = [0.0; 2];
-        assert_eq!(solve(&two_joints, &mut lambda, &mut w).0, Status::Optimal);
-        for i in 0..2 {
-            assert!((lambda[i] - want[i]).abs() <= 1e-12 * want[i], "λ {lambda:?} against {want:?}");
+        let mut lambda = vec![0.0; qp.rows];
+        assert_eq!(solve(qp, &mut lambda, &mut w).0, Status::Optimal, "problem {p}");
+        for (got, want) in lambda.iter().zip(want) {
+            assert!((got - want).abs() <= 1e-12 * want, "problem {p}: λ {lambda:?} against {want:?}");
         }
-        w.forget();
-        let mut again = [0.0];
-        assert_eq!(solve(&one_joint, &mut again, &mut w).0, Status::Optimal);
-        assert!((again[0] - first[0]).abs() <= 1e-12 * first[0].abs(), "{again:?} against {first:?}");
     }
 }
