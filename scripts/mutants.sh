@@ -7,6 +7,8 @@
 #   bash scripts/mutants.sh                       # everything (about 3,100 mutants: many hours on 2 cores)
 #   bash scripts/mutants.sh --shard 3/16          # one part of 16 (run the parts on several machines)
 #   bash scripts/mutants.sh -f crates/jointload/src/frames.rs   # one file
+#   MUTANTS_TESTS="optimisation fuzz_corpus" bash scripts/mutants.sh \
+#       -f crates/jointload/src/optimisation.rs                  # with the binaries that reach it
 #
 # MUTANTS_SKIP_BASELINE=1 skips the unmutated run of the suite made first (see below).
 # Results go to mutants.out/ (caught.txt, missed.txt, timeout.txt, unviable.txt). Mutants that
@@ -57,12 +59,14 @@ if [ -n "$quick" ]; then
     export CARGO_PROFILE_TEST_OPT_LEVEL=0
     quick_config=(--config 'profile.test.package."*".opt-level=1')
 fi
-# MUTANTS_TESTS="optimisation" builds and runs only those test binaries of tests/ (names
-# separated by spaces) for each mutant, instead of every one. That is the whole suite for a
-# file whose code only those binaries reach: optimisation.rs is called by static optimisation
-# alone, and only tests/optimisation.rs calls static optimisation (check with grep before
-# using it for another file). A mutant of it then builds and tests in about 6 s instead of
-# about 25 s. Unlike MUTANTS_QUICK, its counts stand without a second run. Choose the file
+# MUTANTS_TESTS="optimisation fuzz_corpus" builds and runs only those test binaries of tests/
+# (names separated by spaces) for each mutant, instead of every one. That is the whole suite
+# for a file whose code only those binaries reach: optimisation.rs is called by static
+# optimisation alone, which tests/optimisation.rs calls and tests/fuzz_corpus.rs reaches
+# through src/fuzzing.rs (grep both tests/ and src/ before using it for another file). A
+# mutant then takes about half the time (see the README). With every
+# binary that reaches the file named, its counts stand without a second run; a run with
+# fewer counts its caught ones, and its missed ones must be run again with the others. Choose the file
 # with -f, not --re: cargo-mutants 27.1 applies neither --re nor --exclude-re to its
 # struct-field deletion mutants (its issue #632), so a --re run would also test those of
 # every other file, against too few tests.
@@ -73,9 +77,12 @@ if [ -n "${MUTANTS_TESTS:-}" ]; then
         *) echo "MUTANTS_TESTS needs the file(s) named with -f (see the comment above)" >&2; exit 2 ;;
     esac
     selected=()
-    for t in $MUTANTS_TESTS; do selected+=(--test "$t"); done
+    read -ra names <<<"$MUTANTS_TESTS"
+    for t in "${names[@]}"; do selected+=(--test "$t"); done
     # cargo-mutants' own baseline builds the mutated package's tests only, which has no test
     # binaries of tests/: it would fail. The script's baseline below runs the selected ones.
+    # Without a baseline cargo-mutants sets no timeout of its own (and ignores
+    # --minimum-test-timeout), so one is given.
     extra+=(--baseline=skip --timeout 120)
 fi
 targets=()

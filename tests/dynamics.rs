@@ -390,8 +390,9 @@ fn the_singular_model_message_names_the_missing_length_or_the_missing_distal_mas
 /// The O(n) factorisation judges each pivot against its diagonal entry. A pivot of 0 against
 /// a diagonal entry of 0 (a link that moves no mass: the model check rejects it before any
 /// batch, so the stage is called directly here) is singular. A light chain (1 g, 1 cm links:
-/// M of order 1e-8 kg·m²) is not: its forward dynamics is solved, and inverse dynamics of
-/// the accelerations found gives back the applied torques.
+/// diagonal entries of M from 3e-8 to 2.3e-7 kg·m²) is not: its forward dynamics is solved,
+/// and inverse dynamics of the accelerations found gives back the applied torques (to 1e-9
+/// of the largest).
 #[test]
 fn the_linear_time_factor_judges_each_pivot_against_its_diagonal_entry() {
     use jointload::stages::{body_loads, kinematics, mass_matrix as mm, Workspace};
@@ -415,8 +416,9 @@ fn the_linear_time_factor_judges_each_pivot_against_its_diagonal_entry() {
     let (th, thd, tau) = (wave(0, 1.5), wave(1, 3.0), wave(2, 2e-5));
     let a = forward_dynamics(&chain, &Inputs::state(&th, &thd).joint_torque(&tau), seq()).unwrap();
     let back = inverse_dynamics(&chain, &Inputs::new(&th, &thd, &a), &Options::default()).unwrap();
+    let largest = tau.iter().fold(0.0f64, |a, x| a.max(x.abs()));
     for (x, y) in back.joint_torque.iter().zip(&tau) {
-        assert!((x - y).abs() <= 1e-9 * scale(&tau), "{x} vs {y}");
+        assert!((x - y).abs() <= 1e-9 * largest, "{x} vs {y}");
     }
 }
 
@@ -493,6 +495,19 @@ fn a_singular_lane_is_nan_and_reported_only_if_real() {
     }
 }
 
+/// The dense factorisation of a block of four 3 × 3 matrices, one per lane, that only read
+/// their lower triangle (the upper one holds −5, which must neither be read nor changed):
+///
+/// - lane 0: well conditioned but of size 1e-9 (a light link): factored, not reported;
+/// - lane 1: pivot 1 is 1e-14 of its diagonal entry 1 + 1e-14 (rows 0 and 1 nearly equal):
+///   singular at 1, and only reported there although pivot 2 is then NaN too;
+/// - lane 2: a zero first entry: singular at 0 (a pivot equal to the tolerance, here 0, is
+///   not positive), reported once although every later pivot is NaN;
+/// - lane 3: well conditioned of size 1: factored.
+///
+/// The oracle: L Lᵀ equals the lower triangle in lanes 0 and 3, and the reports are the
+/// first pivot at or below 1e-12 of its diagonal entry in each lane, which the matrices
+/// above have by construction.
 #[test]
 fn cholesky_factors_each_lane_and_reports_only_its_first_singular_pivot() {
     use jointload::lanes::{Lane, F, LANES};

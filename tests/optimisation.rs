@@ -451,10 +451,11 @@ fn swing_motion(big_n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     (th, thd, thdd)
 }
 
-/// Each chunk of 256 samples starts cold (zero multipliers, no active set known), so that
-/// the estimates do not depend on how a batch is split among threads: the samples of a
-/// chunk get the same estimates, bit for bit, and the same iteration counts as in a batch of
-/// their own.
+/// Each chunk of 256 samples (the work item the module docs describe; the constant is
+/// private) starts cold: zero multipliers, no active set known. The estimates therefore do
+/// not depend on how a batch is split among threads. The samples of a chunk get the same
+/// forces, reserve torques and statuses, bit for bit, and the same iteration counts as in a
+/// batch of their own.
 #[test]
 fn each_chunk_of_a_batch_gives_what_it_gives_alone() {
     let (chain, m) = (swing(), 5);
@@ -472,18 +473,17 @@ fn each_chunk_of_a_batch_gives_what_it_gives_alone() {
         )
         .unwrap();
         assert_eq!(bits(&whole.muscle_forces[a * m..b * m]), bits(&alone.muscle_forces), "chunk {c}: forces");
+        assert_eq!(bits(&whole.reserve_torque[a * 2..b * 2]), bits(&alone.reserve_torque), "chunk {c}: reserves");
+        assert_eq!(bits(&whole.status[a..b]), bits(&alone.status), "chunk {c}: status");
         assert_eq!(bits(&whole.iterations[a..b]), bits(&alone.iterations), "chunk {c}: iterations");
     }
 }
 
-/// A smooth, densely sampled motion in which muscles reach and leave their bounds: each
-/// sample starts from the previous one's active set, and every sample must still be the
-/// enumerated optimum, including those where the set changes (where a prediction accepted on
-/// a loose test would be off by the overshoot).
-/// A smooth trajectory whose active sets change (bounds reached and left), with the bounds of
+/// A smooth, densely sampled trajectory whose active sets change (bounds reached and left), with the bounds of
 /// the model or given per sample (scaled smoothly, as force-length-velocity scaling would):
 /// every sample's forces, activations, reserve torques and cost are the exhaustive
-/// enumeration's. Most samples here are settled by the previous sample's active set, four at
+/// enumeration's, including where the set changes (where a prediction accepted on a loose
+/// test would be off by the overshoot). Most samples here are settled by the previous sample's active set, four at
 /// a time, so this checks that path against an independent solver at every sample.
 #[test]
 fn trajectory_through_changing_active_sets_is_optimal_everywhere() {
@@ -492,6 +492,7 @@ fn trajectory_through_changing_active_sets_is_optimal_everywhere() {
     let (th, thd, thdd) = swing_motion(big_n);
     let w = 2.0 * std::f64::consts::PI;
     let reserves = [30.0, 30.0];
+    // The max_force of each muscle of `swing`.
     let model_max = [1500.0, 1200.0, 900.0, 1100.0, 400.0];
     let scaled: Vec<f64> = (0..big_n * m)
         .map(|e| model_max[e % m] * (0.75 + 0.25 * (3.0 * w * (e / m) as f64 / big_n as f64 + (e % m) as f64).sin()))
@@ -874,9 +875,9 @@ fn quadratic(rows: usize, at: Vec<f64>, b: Vec<f64>, fmax: Vec<f64>) -> Qp {
     qp
 }
 
-/// One solver `Work` serves problems of other sizes in turn (a worker keeps one), each
-/// solved as it is on its own, with multipliers that follow from stationarity: x_m minimises
-/// (x / F_m)² − λ·R_m x, so x_m = λ·R_m F_m² / 2.
+/// One solver `Work` (the public `solve`'s working vectors, meant to be kept and reused)
+/// serves problems of other sizes in turn: each is solved to the multipliers that follow
+/// from stationarity, x_m minimising (x / F_m)² − λ·R_m x, so x_m = λ·R_m F_m² / 2.
 ///
 /// - one joint, muscles with arms r_m and no bound active: Σ r_m x_m = b gives
 ///   λ = 2 b / Σ r_m² F_m²;
