@@ -8,7 +8,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use jointload::dynamics::moment_arms;
-use jointload::optimisation::{solve, static_optimization, MaxForces, Qp, Settings, Status, Work, STATUS};
+use jointload::optimisation::{
+    solve, static_optimization, MaxForces, Qp, Settings, Status, Work, MAX_ITERATIONS, PROXIMAL_STEPS, STATUS,
+};
 use jointload::{Chain, ChainSpec, Error, Inputs, Link, Muscle, Parallelism};
 use jointload_suite::{arb_case, Case};
 use nalgebra::{DMatrix, DVector};
@@ -376,6 +378,10 @@ proptest! {
             match want {
                 Some(want) => {
                     prop_assert_eq!(status, Status::Optimal as u8 as f64, "sample {}: not optimal ({} iterations)", s, so.iterations[s]);
+                    // The count is the solver's iterations over every proximal step: at least
+                    // one per step, and at most the limit per step.
+                    let it = so.iterations[s];
+                    prop_assert!(it >= 1.0 && it <= (PROXIMAL_STEPS * MAX_ITERATIONS) as f64, "sample {}: {} iterations", s, it);
                     prop_assert!((so.objective[s] - want).abs() <= 1e-9 * want.abs().max(1e-9), "objective {} vs {}", so.objective[s], want);
                     for (r, &k) in joints.iter().enumerate() {
                         let f: f64 = (0..m).map(|i| plain.a[(r, i)] * so.muscle_forces[s * m + i]).sum();
