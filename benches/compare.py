@@ -1018,6 +1018,55 @@ def stream_scaling(mb: int = 32, passes: int = 5) -> tuple[float, float]:
     return gbs, 2 * one / two
 
 
+_COMPUTE_PROBE = r"""
+import hashlib, os, threading, time
+import numpy as np
+
+def scaling(work, reps):
+    def timed(threads):
+        ts = [threading.Thread(target=work, args=(reps,)) for _ in range(threads)]
+        t0 = time.perf_counter()
+        for t in ts:
+            t.start()
+        for t in ts:
+            t.join()
+        return (time.perf_counter() - t0) / threads
+    one = two = float("inf")
+    for _ in range(7):
+        one, two = min(one, timed(1)), min(two, timed(2))
+    return one / reps, one / two
+
+k = 160
+def product(reps):
+    a, b, c = np.random.rand(k, k), np.random.rand(k, k), np.empty((k, k))
+    for _ in range(reps):
+        np.dot(a, b, out=c)
+data = os.urandom(1 << 16)
+def digest(reps):
+    for _ in range(reps):
+        hashlib.sha256(data).digest()
+t, fma = scaling(product, 200)
+_, chain = scaling(digest, 200)
+print(2 * k**3 / t / 1e9, fma, chain)
+"""
+
+
+def compute_scaling() -> tuple[float, float, float] | None:
+    """(GFLOP/s of one thread, two threads / one) for a float64 kernel bound by the throughput
+    of the multiply-add units (a 160 x 160 matrix product, in L2, one BLAS thread per Python
+    thread), and two threads / one for a kernel bound by the latency of one dependent chain
+    (SHA-256 of 64 KB).  Both run without the GIL, in a child process whose BLAS is held to
+    one thread.  Two logical CPUs that share one core's arithmetic units give the first far
+    less than 2 and the second nearly 2; a kernel gets what its mix of the two allows."""
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    r = subprocess.run([sys.executable, "-c", _COMPUTE_PROBE], env=env, stdout=subprocess.PIPE,
+                       stderr=subprocess.PIPE, text=True)
+    if r.returncode != 0:
+        return None
+    gflops, fma, chain = (float(x) for x in r.stdout.split())
+    return gflops, fma, chain
+
+
 def static_optimization_section(args, jl, aff: Affinity) -> None:
     import quadprog  # type: ignore[import-untyped]
 
@@ -1031,6 +1080,13 @@ def static_optimization_section(args, jl, aff: Affinity) -> None:
     print(f"A memory stream (write 3 bytes for each byte read, 43 MB per pass) runs at {gbs:.1f} GB/s on one "
           f"thread here, and two threads move {scaling:.2f}× as much per second: the ceiling of "
           "two threads for a kernel bound by memory.\n")
+    compute = compute_scaling()
+    if compute is not None:
+        gflops, fma, chain = compute
+        print(f"Arithmetic: a float64 matrix product bound by the multiply-add units (160 × 160, one BLAS "
+              f"thread each) runs at {gflops:.1f} GFLOP/s on one thread, and two threads do {fma:.2f}× as "
+              f"much; a kernel bound by the latency of one dependent chain (SHA-256) gets {chain:.2f}× "
+              "from two. The two figures bound what a kernel of mixed arithmetic can gain here.\n")
     print("| chain | outputs | jointload, 1 thread | jointload, 2 threads | 2 threads / 1 | quadprog, one by one | quadprog / jointload | iterations (mean) | optimal |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for joints in (3, 9):
