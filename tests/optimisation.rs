@@ -930,3 +930,160 @@ fn one_work_serves_problems_of_other_sizes() {
         }
     }
 }
+
+/// A one-link chain (I_J = I + m l_C² = 0.02 kg m², no gravity: τ = 0.02 θ̈) with `m`
+/// muscles, whose geometry is not used (the tests give the moment arms), solved with p = 1
+/// for the samples `thdd` (θ̈), moment arms `r` (the same at every sample), weights `w` and
+/// F_max per sample `fmax` (M values each).
+fn lever_p1(r: &[f64], w: &[f64], thdd: &[f64], fmax: &[f64]) -> jointload::optimisation::StaticOptimization {
+    let m = r.len();
+    let muscles = (0..m)
+        .map(|i| Muscle::new(format!("m{i}"), ("base", [0.0, 0.05]), ("l", [0.05, 0.0])).with_max_force(1.0))
+        .collect();
+    let chain = Chain::new(ChainSpec {
+        links: vec![Link::new("l", 0.3, 1.0, [0.1, 0.0], 0.01)],
+        muscles,
+        gravity: [0.0, 0.0],
+        ..Default::default()
+    })
+    .unwrap();
+    let zero = vec![0.0; thdd.len()];
+    let arms: Vec<f64> = (0..thdd.len()).flat_map(|_| r.iter().copied()).collect();
+    let settings = Settings {
+        exponent: 1.0,
+        weights: Some(w),
+        max_forces: MaxForces::PerSample(fmax),
+        moment_arms: Some(&arms),
+        parallelism: seq(),
+        ..Default::default()
+    };
+    static_optimization(&chain, &Inputs::new(&zero, &zero, thdd), &settings).unwrap()
+}
+
+/// p = 1 with muscles that all cost the same per unit of torque (w_m / (F_max,m r_m) the
+/// same, here 1/32 exactly): every force set that meets the torque has the same cost
+/// (τ / 32), and the one returned is the first proximal step's. That step, from zero with
+/// η_m = F_max,m² / (2 w_m), minimises the cost plus Σ w_m (F_m / F_max,m)², and the cost is
+/// the same all over the set: it is the p = 2 optimum, F_m ∝ r_m F_max,m² / w_m, which here
+/// puts every muscle at the same activation, τ / Σ r_m F_max,m (a bound is reached by all
+/// of them at once, at τ = Σ r_m F_max,m).
+#[test]
+fn muscles_tied_in_cost_share_the_torque_at_one_activation() {
+    let f = [1024.0, 512.0, 256.0];
+    let w = [1.0, 2.0, 0.5];
+    // r_m = 32 w_m / F_max,m.
+    let r = [1.0 / 32.0, 1.0 / 8.0, 1.0 / 16.0];
+    let capacity: f64 = r.iter().zip(&f).map(|(r, f)| r * f).sum();
+    // θ̈ for τ of 5 N m, 20 N m, 90 % of the capacity and the capacity.
+    let thdd: Vec<f64> = [5.0, 20.0, 0.9 * capacity, capacity].iter().map(|t| t / 0.02).collect();
+    let fmax: Vec<f64> = thdd.iter().flat_map(|_| f).collect();
+    let so = lever_p1(&r, &w, &thdd, &fmax);
+    for s in 0..thdd.len() {
+        let tau = so.joint_torque[s];
+        assert_eq!(so.status[s], 0.0, "sample {s}");
+        let want = (tau / capacity).min(1.0);
+        let a = &so.activation[s * 3..s * 3 + 3];
+        for i in 0..3 {
+            assert!((a[i] - want).abs() <= 1e-12, "τ = {tau}: activations {a:?}, not all {want}");
+        }
+        assert!((so.objective[s] - tau / 32.0).abs() <= 1e-12 * tau, "τ = {tau}: {}", so.objective[s]);
+    }
+}
+
+/// p = 1 with two muscles whose cost per unit of torque differs by a small part δ (arms r
+/// and (1 − δ) r, F_max = F, weights 1): the cheaper one carries the whole torque, the
+/// linear programme's only optimum. The proximal steps tell them apart:
+///
+/// - the first, from zero, is the p = 2 optimum plus the linear cost:
+///   x_i = F² (λ r_i − 1/F) / 2 for both, λ from the torque;
+/// - each later one, from the step before with η = θ F² / 2 (θ = 10, 100, … up to 10⁶), moves
+///   along the torque's level line u = (1 − δ, −1) by t = η δ / (F (1 + (1 − δ)²)) (the cost
+///   falls by δ / F per unit of t, the proximal term rises by t² |u|² / (2η)), until the
+///   dearer muscle's force reaches 0.
+///
+/// So the steps are counted in closed form, and the solver takes one iteration for each
+/// (every step from the second on is solved by the active set of the one before). At the
+/// cap the subproblems' centres are about θ F / 2, up to 5·10⁸ N against forces of 400 N:
+/// their residuals are at the rounding of the centres, which the stopping test must allow
+/// for, or steps take more iterations.
+#[test]
+fn muscles_nearly_tied_in_cost_are_told_apart() {
+    for (f, delta, thdd) in [
+        (1000.0, 1e-3, 1000.0),
+        (1000.0, 1e-5, 1000.0),
+        (1000.0, 1e-6, 1000.0),
+        (100.0, 1e-7, 100.0),
+        (100.0, 3e-8, 100.0),
+    ] {
+        for cheaper in [0, 1] {
+            let mut r = [0.05; 2];
+            r[1 - cheaper] *= 1.0 - delta;
+            let so = lever_p1(&r, &[1.0, 1.0], &[thdd], &[f, f]);
+            let tau = so.joint_torque[0];
+            assert_eq!(so.status[0], 0.0, "δ = {delta}");
+            let want = tau / r[cheaper];
+            let x = &so.muscle_forces;
+            assert!((x[cheaper] - want).abs() <= 1e-9 * want, "δ = {delta}: {x:?}, want {want} on muscle {cheaper}");
+            assert_eq!(x[1 - cheaper], 0.0, "δ = {delta}");
+            // The steps, in closed form.
+            let lambda = (tau + (r[0] + r[1]) * f / 2.0) / ((r[0] * r[0] + r[1] * r[1]) * f * f / 2.0);
+            let dearer = f * f * (lambda * r[1 - cheaper] - 1.0 / f) / 2.0;
+            let rho = 1.0 - delta;
+            let (mut moved, mut theta, mut steps) = (0.0, 1.0, 1);
+            while moved < dearer {
+                theta = (theta * 10.0f64).min(1e6);
+                moved += theta * f * f / 2.0 * delta / (f * (1.0 + rho * rho));
+                steps += 1;
+            }
+            assert!(moved - dearer > 1e-3 * dearer / steps as f64, "the count is not at a margin");
+            assert_eq!(so.iterations[0], steps as f64, "δ = {delta}, F = {f}: one iteration per proximal step");
+        }
+    }
+}
+
+/// p = 1 at a vertex with no free muscle: the torque is exactly what the cheaper muscle
+/// gives at its bound (arm 0.5, F_max = 2 τ). The active set's system then has nothing to
+/// solve for (it is singular), and the optimum is recognised by the duality gap alone.
+#[test]
+fn a_vertex_with_no_free_muscle_is_optimal() {
+    let thdd = [1000.0, 2000.0];
+    let tau: Vec<f64> = thdd.iter().map(|a| lever_p1(&[0.5], &[1.0], &[*a], &[1.0]).joint_torque[0]).collect();
+    let fmax: Vec<f64> = tau.iter().flat_map(|t| [2.0 * t, 1000.0]).collect();
+    let so = lever_p1(&[0.5, 0.01], &[1.0, 1.0], &thdd, &fmax);
+    for s in 0..2 {
+        assert_eq!(so.status[s], 0.0, "sample {s}");
+        assert_eq!(&so.muscle_forces[2 * s..2 * s + 2], &[2.0 * tau[s], 0.0], "sample {s}");
+    }
+}
+
+/// The infeasibility certificate's margin: a sample is proved infeasible when dᵀτ exceeds
+/// the largest dᵀR F within the bounds by more than 1e-9 of the size of the terms compared
+/// (|dᵀτ| and Σ F_max,m |(Rᵀd)_m|), and not otherwise. One joint, whose muscles can give at
+/// most S = Σ r_m F_max,m: at τ = S (1 + ε) the margin is ε S against 1e-9 (2 + ε) S, so the
+/// line is at ε = 2e-9; a sample infeasible by less than it is not proved so (max_iterations).
+#[test]
+fn infeasibility_is_proved_beyond_its_margin_only() {
+    let (r, fmax) = (vec![0.05, 0.03], vec![1000.0, 800.0]);
+    let capacity = 0.05 * 1000.0 + 0.03 * 800.0;
+    let mut w = Work::default();
+    for (eps, want) in [(1e-3, Status::Infeasible), (3e-9, Status::Infeasible), (1.5e-9, Status::MaxIterations)] {
+        let qp = quadratic(1, r.clone(), vec![capacity * (1.0 + eps)], fmax.clone());
+        let mut lambda = vec![0.0];
+        w.forget();
+        let (status, _) = solve(&qp, &mut lambda, &mut w);
+        assert_eq!(status, want, "ε = {eps}");
+    }
+}
+
+/// Two joints, each with its own two muscles: the first asked for twice what its muscles
+/// can give, the second for nothing. The certificate is then zero on the second joint's row
+/// (its multiplier and residual stay exactly 0), which must not stop it proving the first.
+#[test]
+fn an_infeasible_joint_beside_an_unloaded_one_is_proved_infeasible() {
+    let at = vec![0.05, 0.0, 0.03, 0.0, 0.0, 0.04, 0.0, 0.02];
+    let fmax = vec![1000.0, 800.0, 900.0, 700.0];
+    let qp = quadratic(2, at, vec![2.0 * (0.05 * 1000.0 + 0.03 * 800.0), 0.0], fmax);
+    let (mut lambda, mut w) = (vec![0.0; 2], Work::default());
+    let (status, _) = solve(&qp, &mut lambda, &mut w);
+    assert_eq!(status, Status::Infeasible);
+}

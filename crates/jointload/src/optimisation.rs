@@ -58,21 +58,21 @@
 //! own about 150 spread over all); timed on one core it went from about 490 to about 300 ns
 //! (AMD EPYC, 2 cores, same run).
 //!
-//! p = 1 (the sum of activations: a linear programme without reserves) has no curvature to
-//! follow. It is solved by the proximal point method ([`solve_linear`]): each step is the
-//! problem with Σ (F − y)² / (2η) added about the previous step's forces y, a quadratic
-//! problem of the kind above, with η growing tenfold per step; when a step reaches the
-//! optimal active set, that set's KKT system (the free muscles' stationarity and the
-//! equalities) is solved exactly and checked, or the duality gap of the linear problem
-//! closes. When several force sets have the same cost (muscles with the same cost per unit of
-//! torque), the one returned is one of them.
+//! p = 1 (the sum of activations: a linear programme without reserves) has no curvature to follow.
+//! It is solved by the proximal point method ([`solve_linear`]): each step is the problem with
+//! Σ (F − y)² / (2η) added about the previous step's forces y (from y = 0, η = F_max² / (2w) first),
+//! a quadratic problem of the kind above, with η growing tenfold per step; when a step reaches the
+//! optimal active set, that set's KKT system (the free muscles' stationarity and the equalities) is
+//! solved exactly and checked, or the duality gap of the linear problem closes. When several force
+//! sets have the same cost (muscles with the same cost per unit of torque), the one returned is one
+//! of them; on one joint whose muscles all cost the same, the first step's: the p = 2 optimum.
 //!
-//! A sample whose torques no tensions within the bounds can produce is "infeasible": the dual
-//! is unbounded, and the iterates are tested for a certificate — a direction d with
-//! $d^{\mathsf T}\tau > \max_{0 \le F \le F_{\max}} d^{\mathsf T}RF$. With reserves every sample
-//! is feasible. A sample that neither converges nor is proved infeasible within
-//! [`MAX_ITERATIONS`] (or [`PROXIMAL_STEPS`]) is "max_iterations". Either way its forces are
-//! NaN, and the other samples are not affected.
+//! A sample whose torques no tensions within the bounds can produce is "infeasible": the dual is
+//! unbounded, and the iterates are tested for a certificate, a direction d with $d^{\mathsf T}\tau >
+//! \max_{0 \le F \le F_{\max}} d^{\mathsf T}RF$ by more than 1e-9 of |dᵀτ| + Σ F_max |(Rᵀd)_m|. With
+//! reserves every sample is feasible. A sample that neither converges nor is proved infeasible (as
+//! one infeasible by less than that margin) within [`MAX_ITERATIONS`] (or [`PROXIMAL_STEPS`]) is
+//! "max_iterations". Either way its forces are NaN, and the other samples are not affected.
 //!
 //! ## The linear algebra
 //!
