@@ -987,6 +987,33 @@ fn muscles_tied_in_cost_share_the_torque_at_one_activation() {
             assert!((a[i] - want).abs() <= 1e-12, "τ = {tau}: activations {a:?}, not all {want}");
         }
         assert!((so.objective[s] - tau / 32.0).abs() <= 1e-12 * tau, "τ = {tau}: {}", so.objective[s]);
+        if want < 1.0 {
+            // The first step's active set (one muscle's column spans the row, the others are
+            // tied to it) is proved optimal at once: the sample, solved alone, takes the
+            // iterations of that step's problem only, min Σ (w_m / F_m) x_m + w_m (x_m / F_m)².
+            let one = lever_p1(&r, &w, &thdd[s..s + 1], &f);
+            let mut first = Qp {
+                rows: 1,
+                vars: 3,
+                muscles: 3,
+                at: r.to_vec(),
+                b: vec![tau],
+                weight: w.to_vec(),
+                scale: f.to_vec(),
+                exponent: 2.0,
+                quadratic: true,
+                // The centres −η_m w_m / F_m = −F_m / 2 of the first step (from zero).
+                offset: f.iter().map(|f| -f / 2.0).collect(),
+                prox: true,
+                curv: vec![],
+                colmax: vec![],
+            };
+            first.curvatures();
+            first.column_sizes();
+            let (status, iterations) = solve(&first, &mut [0.0], &mut Work::default());
+            assert_eq!(status, Status::Optimal);
+            assert_eq!(one.iterations[0], iterations as f64, "τ = {tau}: more than the first proximal step");
+        }
     }
 }
 
