@@ -9,7 +9,8 @@
 
 use jointload::dynamics::moment_arms;
 use jointload::optimisation::{
-    solve, static_optimization, MaxForces, Qp, Settings, Status, Work, MAX_ITERATIONS, PROXIMAL_STEPS, STATUS,
+    solve, solve_linear, static_optimization, MaxForces, Qp, Settings, Status, Work, MAX_ITERATIONS, PROXIMAL_STEPS,
+    STATUS,
 };
 use jointload::{Chain, ChainSpec, Error, Inputs, Link, Muscle, Parallelism};
 use jointload_suite::{arb_case, Case};
@@ -974,8 +975,12 @@ fn muscles_tied_in_cost_share_the_torque_at_one_activation() {
     // r_m = 32 w_m / F_max,m.
     let r = [1.0 / 32.0, 1.0 / 8.0, 1.0 / 16.0];
     let capacity: f64 = r.iter().zip(&f).map(|(r, f)| r * f).sum();
-    // θ̈ for τ of 5 N m, 20 N m, 90 % of the capacity and the capacity.
-    let thdd: Vec<f64> = [5.0, 20.0, 0.9 * capacity, capacity].iter().map(|t| t / 0.02).collect();
+    // θ̈ for τ of 5 N m, 20 N m, 90 % of the capacity, the capacity, and within 1e-10 of it
+    // and of 0 (every muscle free, within the finish's bound tolerance of a bound).
+    let thdd: Vec<f64> = [5.0, 20.0, 0.9 * capacity, capacity, (1.0 - 1e-10) * capacity, 1e-10 * capacity]
+        .iter()
+        .map(|t| t / 0.02)
+        .collect();
     let fmax: Vec<f64> = thdd.iter().flat_map(|_| f).collect();
     let so = lever_p1(&r, &w, &thdd, &fmax);
     for s in 0..thdd.len() {
@@ -990,7 +995,8 @@ fn muscles_tied_in_cost_share_the_torque_at_one_activation() {
         if want < 1.0 {
             // The first step's active set (one muscle's column spans the row, the others are
             // tied to it) is proved optimal at once: the sample, solved alone, takes the
-            // iterations of that step's problem only, min Σ (w_m / F_m) x_m + w_m (x_m / F_m)².
+            // iterations of that step's problem only, min Σ (w_m / F_m) x_m + w_m (x_m / F_m)²
+            // (the p = 1 subproblem: curvature η_m = F_m² / (2 w_m), centre −η_m w_m / F_m).
             let one = lever_p1(&r, &w, &thdd[s..s + 1], &f);
             let mut first = Qp {
                 rows: 1,
@@ -1000,7 +1006,7 @@ fn muscles_tied_in_cost_share_the_torque_at_one_activation() {
                 b: vec![tau],
                 weight: w.to_vec(),
                 scale: f.to_vec(),
-                exponent: 2.0,
+                exponent: 1.0,
                 quadratic: true,
                 // The centres −η_m w_m / F_m = −F_m / 2 of the first step (from zero).
                 offset: f.iter().map(|f| -f / 2.0).collect(),
@@ -1014,6 +1020,56 @@ fn muscles_tied_in_cost_share_the_torque_at_one_activation() {
             assert_eq!(status, Status::Optimal);
             assert_eq!(one.iterations[0], iterations as f64, "τ = {tau}: more than the first proximal step");
         }
+    }
+}
+
+/// p = 1 on two joints, where the cheap two-joint muscle (arms 0.03 and 0.03, F_max 10⁴ N)
+/// carries joint 1 and works against joint 2's extension, which the cheap extensor (arm
+/// −0.04, 10⁴ N) makes up; the one-joint flexor of joint 1 (0.05, 10³ N) stays at 0. Joint 2's
+/// multiplier is then negative and the two-joint muscle's stationarity sums terms of
+/// opposite signs. The first proximal step (from zero) already reaches that vertex, so the
+/// exact solution of its active set must be proved optimal at once: the iterations are those
+/// of the first step's problem alone, and the multipliers are the linear programme's, from
+/// the free muscles' stationarity: −0.04 λ₂ = 10⁻⁴, 0.03 (λ₁ + λ₂) = 10⁻⁴.
+#[test]
+fn a_two_joint_muscle_opposed_at_one_joint_is_proved_optimal_at_the_first_step() {
+    let at = vec![0.05, 0.0, 0.0, -0.04, 0.03, 0.03];
+    let fmax = vec![1000.0, 1e4, 1e4];
+    let lambda2 = -1e-4 / 0.04;
+    let want = [1e-4 / 0.03 - lambda2, lambda2];
+    for b in [[10.0, -1.0], [5.0, -0.5]] {
+        let mk = |offset: Vec<f64>| {
+            let mut qp = Qp {
+                rows: 2,
+                vars: 3,
+                muscles: 3,
+                at: at.clone(),
+                b: b.to_vec(),
+                weight: vec![1.0; 3],
+                scale: fmax.clone(),
+                exponent: 1.0,
+                quadratic: true,
+                offset,
+                prox: true,
+                curv: vec![],
+                colmax: vec![],
+            };
+            qp.curvatures();
+            qp.column_sizes();
+            qp
+        };
+        // The first step: centres −F_max / 2 (η w / F_max from zero).
+        let first = mk(fmax.iter().map(|f| -f / 2.0).collect());
+        let (status, steps_first) = solve(&first, &mut [0.0; 2], &mut Work::default());
+        assert_eq!(status, Status::Optimal);
+        let mut qp = mk(vec![0.0; 3]);
+        let mut lambda = [0.0; 2];
+        let (status, iterations) = solve_linear(&mut qp, &mut lambda, &mut Work::default());
+        assert_eq!(status, Status::Optimal, "b = {b:?}");
+        for r in 0..2 {
+            assert!((lambda[r] - want[r]).abs() <= 1e-12 * want[r].abs(), "b = {b:?}: λ {lambda:?}, want {want:?}");
+        }
+        assert_eq!(iterations, steps_first, "b = {b:?}: more than the first proximal step");
     }
 }
 
