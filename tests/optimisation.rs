@@ -1030,14 +1030,16 @@ fn muscles_tied_in_cost_share_the_torque_at_one_activation() {
 /// opposite signs. The first proximal step (from zero) already reaches that vertex, so the
 /// exact solution of its active set must be proved optimal at once: the iterations are those
 /// of the first step's problem alone, and the multipliers are the linear programme's, from
-/// the free muscles' stationarity: −0.04 λ₂ = 10⁻⁴, 0.03 (λ₁ + λ₂) = 10⁻⁴.
+/// the free muscles' stationarity: −0.04 λ₂ = 10⁻⁴, 0.03 (λ₁ + λ₂) = 10⁻⁴ (whatever the
+/// torques, while that vertex is the optimum).
 #[test]
 fn a_two_joint_muscle_opposed_at_one_joint_is_proved_optimal_at_the_first_step() {
     let at = vec![0.05, 0.0, 0.0, -0.04, 0.03, 0.03];
     let fmax = vec![1000.0, 1e4, 1e4];
     let lambda2 = -1e-4 / 0.04;
     let want = [1e-4 / 0.03 - lambda2, lambda2];
-    for b in [[10.0, -1.0], [5.0, -0.5]] {
+    // The last with the two-joint muscle within 1e-10 of its bound (free, 300 N m / 0.03).
+    for b in [[10.0, -1.0], [5.0, -0.5], [300.0 * (1.0 - 1e-10), -1.0]] {
         let mk = |offset: Vec<f64>| {
             let mut qp = Qp {
                 rows: 2,
