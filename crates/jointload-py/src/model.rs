@@ -1160,14 +1160,17 @@ impl PyChain {
     /// max_force), (M,) or (..., M) per sample (force-length-velocity scaling is the caller's).
     /// exponent: p >= 1 (2: a strictly convex QP, solved exactly; 1: a linear cost, solved by
     /// proximal steps and then exactly on the active set they reach; when several force sets
-    /// cost the same, one of them). weights: None or (M,) > 0.
+    /// cost the same, one of them: on one joint whose muscles all cost the same per unit of
+    /// torque, the p = 2 optimum). weights: None or (M,) > 0.
     /// reserves: None (no reserve actuators), a scalar or (n,) optimal torques rho_k > 0, N m.
     ///
     /// The solver works on the dual (one multiplier per joint): Newton's method with a line
     /// search, which for p = 2 is an active-set method that ends at the exact optimum; samples
     /// of a trajectory start from the previous sample's multipliers. A sample whose torques
-    /// the bounded muscles cannot produce (no reserves) is "infeasible", one that does not
-    /// converge is "max_iterations"; both have NaN forces, and the batch goes on. Raises
+    /// the bounded muscles cannot produce (no reserves) is "infeasible" (proved by a
+    /// certificate whose margin exceeds 1e-9 of the terms it compares), one that does not
+    /// converge, or is infeasible by less than that, is "max_iterations"; both have NaN
+    /// forces, and the batch goes on. Raises
     /// ModelError when a chosen joint is spanned by no muscle and there are no reserves.
     /// Joint loads from the estimates: inverse_dynamics(..., muscle_forces=so.muscle_forces).
     ///
