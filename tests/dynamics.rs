@@ -12,6 +12,15 @@ use jointload_suite::{arb_case, Case};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 
+/// The link positions of a workspace's angles, as the dynamics stages leave them: each link's
+/// unit vector and its centre of mass's offset from the joint.
+fn place<L: jointload::lanes::Lane>(ws: &mut jointload::stages::Workspace<L>, ch: &Chain) {
+    jointload::stages::body_loads::positions(ws, ch);
+    for i in 1..=ch.n_links() {
+        ws.r[i] = jointload::stages::kinematics::offset(ws.u[i], ch.coms()[i]);
+    }
+}
+
 type P = [f64; 2];
 
 /// World position of point `p` of body `b` for absolute angles `theta` (body 0: the world).
@@ -217,16 +226,13 @@ proptest! {
     /// equals the dense Cholesky solve of the assembled matrix, and both solve M x = b.
     #[test]
     fn the_linear_time_solve_equals_the_dense_cholesky_solve(case in arb_case(12, 1), seed in 0u64..1000) {
-        use jointload::stages::{body_loads, kinematics, mass_matrix as mm, Workspace};
+        use jointload::stages::{mass_matrix as mm, Workspace};
         let ch = &case.chain;
         let n = ch.n_links();
         prop_assume!(well_conditioned(ch, 1e-4));
         let mut ws = Workspace::<f64>::new(ch);
         ws.th[..n].copy_from_slice(&case.theta[..n]);
-        body_loads::positions(&mut ws, ch);
-        for i in 1..=n {
-            ws.r[i] = kinematics::offset(ws.u[i], ch.coms()[i]);
-        }
+        place(&mut ws, ch);
         let mu = mm::suffix_masses(ch);
         mm::assemble(&mut ws, ch, &mu);
         let m = DMatrix::from_row_slice(n, n, &ws.mm);
@@ -298,7 +304,7 @@ proptest! {
     #[test]
     fn the_lane_wise_solves_agree_on_partial_blocks(case in arb_case(8, 4), valid in 1usize..=4) {
         use jointload::lanes::{Lane, F, LANES};
-        use jointload::stages::{body_loads, kinematics, mass_matrix as mm, Workspace};
+        use jointload::stages::{mass_matrix as mm, Workspace};
         let ch = &case.chain;
         let n = ch.n_links();
         prop_assume!(well_conditioned(ch, 1e-4));
@@ -306,10 +312,7 @@ proptest! {
         for i in 0..n {
             ws.th[i] = F::from_fn(|l| case.theta[l * n + i]);
         }
-        body_loads::positions(&mut ws, ch);
-        for i in 1..=n {
-            ws.r[i] = kinematics::offset(ws.u[i], ch.coms()[i]);
-        }
+        place(&mut ws, ch);
         let mu = mm::suffix_masses(ch);
         let mut dense = Workspace::<F>::new(ch);
         mm::assemble(&mut ws, ch, &mu);
@@ -395,16 +398,13 @@ fn the_singular_model_message_names_the_missing_length_or_the_missing_distal_mas
 /// of the largest).
 #[test]
 fn the_linear_time_factor_judges_each_pivot_against_its_diagonal_entry() {
-    use jointload::stages::{body_loads, kinematics, mass_matrix as mm, Workspace};
+    use jointload::stages::{mass_matrix as mm, Workspace};
     let mut spec = leg();
     spec.links.push(Link::new("point", 0.1, 1.0, [0.0, 0.0], 0.0));
     let chain = Chain::new(spec).unwrap();
     let mut ws = Workspace::<f64>::new(&chain);
     ws.th[..3].copy_from_slice(&[0.1, 0.2, 0.3]);
-    body_loads::positions(&mut ws, &chain);
-    for i in 1..=3 {
-        ws.r[i] = kinematics::offset(ws.u[i], chain.coms()[i]);
-    }
+    place(&mut ws, &chain);
     let r = mm::solve_chain(&mut ws, &chain, &mm::suffix_masses(&chain), 7, 1);
     assert!(matches!(&r, Err(Error::SingularMassMatrix { index: 2, sample: Some(7), .. })), "{r:?}");
 
@@ -447,7 +447,7 @@ fn a_posture_with_a_singular_mass_matrix_is_reported_with_its_sample() {
 #[test]
 fn a_singular_lane_is_nan_and_reported_only_if_real() {
     use jointload::lanes::{Lane, F, LANES};
-    use jointload::stages::{body_loads, kinematics, mass_matrix as mm, Workspace};
+    use jointload::stages::{mass_matrix as mm, Workspace};
     let chain = Chain::new(ChainSpec {
         links: vec![Link::new("a", 1.0, 1.0, [0.0, 0.0], 0.0), Link::new("b", 0.5, 1.0, [0.5, 0.0], 0.0)],
         ..Default::default()
@@ -465,10 +465,7 @@ fn a_singular_lane_is_nan_and_reported_only_if_real() {
             if let Some(b) = bad_lane {
                 ws.bad.set(b, f64::NAN);
             }
-            body_loads::positions(&mut ws, &chain);
-            for i in 1..=2 {
-                ws.r[i] = kinematics::offset(ws.u[i], chain.coms()[i]);
-            }
+            place(&mut ws, &chain);
             ws.rhs[0] = F::splat(1.0);
             ws.rhs[1] = F::splat(-2.0);
             let r = if dense {
