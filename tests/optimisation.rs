@@ -1100,28 +1100,44 @@ fn muscles_nearly_tied_in_cost_are_told_apart() {
         (100.0, 1e-7, 100.0),
         (100.0, 3e-8, 100.0),
     ] {
-        for cheaper in [0, 1] {
-            let mut r = [0.05; 2];
-            r[1 - cheaper] *= 1.0 - delta;
-            let so = lever_p1(&r, &[1.0, 1.0], &[thdd], &[f, f]);
-            let tau = so.joint_torque[0];
-            assert_eq!(so.status[0], 0.0, "δ = {delta}");
-            let want = tau / r[cheaper];
-            let x = &so.muscle_forces;
-            assert!((x[cheaper] - want).abs() <= 1e-9 * want, "δ = {delta}: {x:?}, want {want} on muscle {cheaper}");
-            assert_eq!(x[1 - cheaper], 0.0, "δ = {delta}");
-            // The steps, in closed form.
-            let lambda = (tau + (r[0] + r[1]) * f / 2.0) / ((r[0] * r[0] + r[1] * r[1]) * f * f / 2.0);
-            let dearer = f * f * (lambda * r[1 - cheaper] - 1.0 / f) / 2.0;
-            let rho = 1.0 - delta;
-            let (mut moved, mut theta, mut steps) = (0.0, 1.0, 1);
-            while moved < dearer {
-                theta = (theta * 10.0f64).min(1e6);
-                moved += theta * f * f / 2.0 * delta / (f * (1.0 + rho * rho));
-                steps += 1;
+        // Alone, and beside a third muscle ten times cheaper (arm 0.05, F_max F / 10, weight
+        // 0.01) that stays at its bound from the first step on: the pair then shares what it
+        // leaves, τ − 0.005 F, and each step's active set (the pair free, the third at its
+        // bound) is again the one before's.
+        for capped in [false, true] {
+            for cheaper in [0, 1] {
+                let mut r = vec![0.05; 2];
+                r[1 - cheaper] *= 1.0 - delta;
+                let (mut w, mut fmax) = (vec![1.0, 1.0], vec![f, f]);
+                if capped {
+                    r.push(0.05);
+                    w.push(0.01);
+                    fmax.push(f / 10.0);
+                }
+                let so = lever_p1(&r, &w, &[thdd], &fmax);
+                let what = format!("δ = {delta}, F = {f}, capped: {capped}");
+                let tau = so.joint_torque[0] - if capped { 0.05 * f / 10.0 } else { 0.0 };
+                assert_eq!(so.status[0], 0.0, "{what}");
+                let want = tau / r[cheaper];
+                let x = &so.muscle_forces;
+                assert!((x[cheaper] - want).abs() <= 1e-9 * want, "{what}: {x:?}, want {want} on muscle {cheaper}");
+                assert_eq!(x[1 - cheaper], 0.0, "{what}");
+                if capped {
+                    assert_eq!(x[2], f / 10.0, "{what}");
+                }
+                // The steps, in closed form.
+                let lambda = (tau + (r[0] + r[1]) * f / 2.0) / ((r[0] * r[0] + r[1] * r[1]) * f * f / 2.0);
+                let dearer = f * f * (lambda * r[1 - cheaper] - 1.0 / f) / 2.0;
+                let rho = 1.0 - delta;
+                let (mut moved, mut theta, mut steps) = (0.0, 1.0, 1);
+                while moved < dearer {
+                    theta = (theta * 10.0f64).min(1e6);
+                    moved += theta * f * f / 2.0 * delta / (f * (1.0 + rho * rho));
+                    steps += 1;
+                }
+                assert!(moved - dearer > 1e-3 * dearer / steps as f64, "the count is not at a margin");
+                assert_eq!(so.iterations[0], steps as f64, "{what}: one iteration per proximal step");
             }
-            assert!(moved - dearer > 1e-3 * dearer / steps as f64, "the count is not at a margin");
-            assert_eq!(so.iterations[0], steps as f64, "δ = {delta}, F = {f}: one iteration per proximal step");
         }
     }
 }
