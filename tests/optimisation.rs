@@ -1125,6 +1125,11 @@ fn muscles_nearly_tied_in_cost_are_told_apart() {
                 if capped {
                     assert_eq!(x[2], f / 10.0, "{what}");
                 }
+                // The torque met as tightly as by any estimate (the subproblems far into the
+                // steps meet it only to the rounding of their centres).
+                let given: f64 = r.iter().zip(x).map(|(r, x)| r * x).sum();
+                let scale = r.iter().zip(x).fold(so.joint_torque[0].abs(), |a, (r, x)| a.max((r * x).abs()));
+                assert!((given - so.joint_torque[0]).abs() <= 1e-12 * scale, "{what}: torque {given}");
                 // The steps, in closed form.
                 let lambda = (tau + (r[0] + r[1]) * f / 2.0) / ((r[0] * r[0] + r[1] * r[1]) * f * f / 2.0);
                 let dearer = f * f * (lambda * r[1 - cheaper] - 1.0 / f) / 2.0;
