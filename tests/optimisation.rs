@@ -869,18 +869,34 @@ fn each_status_is_named_by_its_code() {
 /// A p = 2 problem without reserves, of `rows` joints, its moment arms by muscle (`at`).
 fn quadratic(rows: usize, at: Vec<f64>, b: Vec<f64>, fmax: Vec<f64>) -> Qp {
     let m = fmax.len();
+    problem(rows, at, b, fmax, vec![1.0; m], 2.0, vec![0.0; m])
+}
+
+/// One sample's problem without reserves in the solver's form, as the library builds it:
+/// for p = 1 the proximal subproblem with centres `offset` (a quadratic term per muscle,
+/// curvature F_max² / (2w), that of the first step).
+fn problem(
+    rows: usize,
+    at: Vec<f64>,
+    b: Vec<f64>,
+    fmax: Vec<f64>,
+    weight: Vec<f64>,
+    exponent: f64,
+    offset: Vec<f64>,
+) -> Qp {
+    let m = fmax.len();
     let mut qp = Qp {
         rows,
         vars: m,
         muscles: m,
         at,
         b,
-        weight: vec![1.0; m],
+        weight,
         scale: fmax,
-        exponent: 2.0,
-        quadratic: true,
-        offset: vec![0.0; m],
-        prox: false,
+        exponent,
+        quadratic: exponent == 2.0 || exponent == 1.0,
+        offset,
+        prox: exponent == 1.0,
         curv: vec![],
         colmax: vec![],
     };
@@ -998,24 +1014,9 @@ fn muscles_tied_in_cost_share_the_torque_at_one_activation() {
             // iterations of that step's problem only, min Σ (w_m / F_m) x_m + w_m (x_m / F_m)²
             // (the p = 1 subproblem: curvature η_m = F_m² / (2 w_m), centre −η_m w_m / F_m).
             let one = lever_p1(&r, &w, &thdd[s..s + 1], &f);
-            let mut first = Qp {
-                rows: 1,
-                vars: 3,
-                muscles: 3,
-                at: r.to_vec(),
-                b: vec![tau],
-                weight: w.to_vec(),
-                scale: f.to_vec(),
-                exponent: 1.0,
-                quadratic: true,
-                // The centres −η_m w_m / F_m = −F_m / 2 of the first step (from zero).
-                offset: f.iter().map(|f| -f / 2.0).collect(),
-                prox: true,
-                curv: vec![],
-                colmax: vec![],
-            };
-            first.curvatures();
-            first.column_sizes();
+            // The centres −η_m w_m / F_m = −F_m / 2 of the first step (from zero).
+            let first =
+                problem(1, r.to_vec(), vec![tau], f.to_vec(), w.to_vec(), 1.0, f.iter().map(|f| -f / 2.0).collect());
             let (status, iterations) = solve(&first, &mut [0.0], &mut Work::default());
             assert_eq!(status, Status::Optimal);
             assert_eq!(one.iterations[0], iterations as f64, "τ = {tau}: more than the first proximal step");
@@ -1040,26 +1041,7 @@ fn a_two_joint_muscle_opposed_at_one_joint_is_proved_optimal_at_the_first_step()
     let want = [1e-4 / 0.03 - lambda2, lambda2];
     // The last with the two-joint muscle within 1e-10 of its bound (free, 300 N m / 0.03).
     for b in [[10.0, -1.0], [5.0, -0.5], [300.0 * (1.0 - 1e-10), -1.0]] {
-        let mk = |offset: Vec<f64>| {
-            let mut qp = Qp {
-                rows: 2,
-                vars: 3,
-                muscles: 3,
-                at: at.clone(),
-                b: b.to_vec(),
-                weight: vec![1.0; 3],
-                scale: fmax.clone(),
-                exponent: 1.0,
-                quadratic: true,
-                offset,
-                prox: true,
-                curv: vec![],
-                colmax: vec![],
-            };
-            qp.curvatures();
-            qp.column_sizes();
-            qp
-        };
+        let mk = |offset: Vec<f64>| problem(2, at.clone(), b.to_vec(), fmax.clone(), vec![1.0; 3], 1.0, offset);
         // The first step: centres −F_max / 2 (η w / F_max from zero).
         let first = mk(fmax.iter().map(|f| -f / 2.0).collect());
         let (status, steps_first) = solve(&first, &mut [0.0; 2], &mut Work::default());
