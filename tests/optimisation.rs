@@ -1175,3 +1175,209 @@ fn an_infeasible_joint_beside_an_unloaded_one_is_proved_infeasible() {
     let (status, _) = solve(&qp, &mut lambda, &mut w);
     assert_eq!(status, Status::Infeasible);
 }
+
+/// A deterministic stream of numbers for the constructed problems (xorshift64).
+struct Xorshift(u64);
+
+impl Xorshift {
+    /// Uniform in [0, 1).
+    fn unit(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        ((self.unit() * n as f64) as usize).min(n - 1)
+    }
+}
+
+/// A p = 2 problem whose optimum is known by construction, with that optimum: x and λ.
+struct Constructed {
+    qp: Qp,
+    x: Vec<f64>,
+    /// Whether the variables strictly inside their bounds at x span the rows with an
+    /// A C Aᵀ of condition ≤ 1e6: the optimum then moves with the torques by at most that
+    /// factor, and its multipliers are bounded (the solver must find it).
+    well_posed: bool,
+}
+
+/// The multipliers λ* are drawn first; each variable is then the minimiser of its term of
+/// the Lagrangian at λ*: a muscle x_m = clip(s_m F_m² / (2 w_m), 0, F_m) with s = Aᵀλ*, a
+/// reserve r_k = λ*_k ρ_k² / 2; and the torques are b = A x. This x minimises the Lagrangian
+/// at λ* and meets the equalities, so it is the optimum (the only one: the objective is
+/// strictly convex). The draws favour what makes the solver's work hard:
+///
+/// - degenerate muscles, at a bound with a zero bound multiplier: F_m = 2 w_m / s_m puts the
+///   unclipped minimiser exactly at F_m, and a moment arm made orthogonal to λ* (s_m = 0)
+///   puts it exactly at 0;
+/// - nearly parallel moment arms (a muscle's column copied with a relative change of 1e-9
+///   to 1e-3);
+/// - F_max over four decades (curvatures over eight);
+/// - reserves.
+fn constructed(rng: &mut Xorshift) -> Constructed {
+    let j = 1 + rng.below(3);
+    let m = j + 1 + rng.below(5);
+    let mut at: Vec<f64> = (0..j * m).map(|_| rng.range(-0.06, 0.06)).collect();
+    let wide = rng.unit() < 0.3;
+    let mut f: Vec<f64> =
+        (0..m).map(|_| if wide { 10f64.powf(rng.range(1.0, 5.0)) } else { 10f64.powf(rng.range(2.0, 3.5)) }).collect();
+    let weight: Vec<f64> = (0..m).map(|_| if rng.unit() < 0.5 { 1.0 } else { rng.range(0.5, 2.0) }).collect();
+    if rng.unit() < 0.3 {
+        let from = rng.below(m);
+        for i in 0..m {
+            if i == from || rng.unit() >= 0.5 {
+                continue;
+            }
+            let e = 10f64.powf(rng.range(-9.0, -3.0));
+            for r in 0..j {
+                at[i * j + r] = at[from * j + r] * (1.0 + e * rng.range(-1.0, 1.0));
+            }
+        }
+    }
+    let lambda: Vec<f64> = (0..j).map(|_| rng.range(-1.0, 1.0) * 10f64.powf(rng.range(-3.0, 0.0))).collect();
+    let s_of = |at: &[f64], i: usize| (0..j).map(|r| at[i * j + r] * lambda[r]).sum::<f64>();
+    for i in 0..m {
+        let u = rng.unit();
+        let s = s_of(&at, i);
+        if u < 0.25 && s > 0.0 {
+            f[i] = 2.0 * weight[i] / s;
+        } else if u < 0.4 && j > 1 {
+            let ll: f64 = lambda.iter().map(|x| x * x).sum();
+            for r in 0..j {
+                at[i * j + r] -= s / ll * lambda[r];
+            }
+        }
+    }
+    let rho: Option<Vec<f64>> = (rng.unit() < 0.25).then(|| (0..j).map(|_| 10f64.powf(rng.range(0.0, 2.0))).collect());
+    let mut x: Vec<f64> = (0..m).map(|i| (s_of(&at, i) * f[i] * f[i] / (2.0 * weight[i])).clamp(0.0, f[i])).collect();
+    let mut scale = f.clone();
+    let mut weights = weight.clone();
+    if let Some(rho) = &rho {
+        for k in 0..j {
+            at.extend((0..j).map(|r| if r == k { 1.0 } else { 0.0 }));
+            x.push(lambda[k] * rho[k] * rho[k] / 2.0);
+            scale.push(rho[k]);
+            weights.push(1.0);
+        }
+    }
+    let v = x.len();
+    let b: Vec<f64> = (0..j).map(|r| (0..v).map(|i| at[i * j + r] * x[i]).sum()).collect();
+    let mut qp = Qp {
+        rows: j,
+        vars: v,
+        muscles: m,
+        at,
+        b,
+        weight: weights,
+        scale,
+        exponent: 2.0,
+        quadratic: true,
+        offset: vec![0.0; v],
+        prox: false,
+        curv: vec![],
+        colmax: vec![],
+    };
+    qp.curvatures();
+    qp.column_sizes();
+    // A C Aᵀ over the variables inside their bounds by more than 1e-6 of F_max.
+    let mut k = DMatrix::<f64>::zeros(j, j);
+    for i in 0..v {
+        if i >= m || (x[i] > 1e-6 * f[i] && x[i] < (1.0 - 1e-6) * f[i]) {
+            let col = DVector::from_column_slice(&qp.at[i * j..(i + 1) * j]);
+            k += qp.curv[i] * &col * col.transpose();
+        }
+    }
+    let eig = k.symmetric_eigenvalues();
+    let well_posed = eig.min() > 0.0 && eig.max() <= 1e6 * eig.min();
+    Constructed { qp, x, well_posed }
+}
+
+/// The constructed problems solved cold (λ = 0) and warm (from the previous problem's
+/// multipliers and active set), each checked against the KKT conditions with the solver's
+/// own λ, and, where the problem is well posed, against the constructed optimum. A
+/// well-posed problem must be solved; one that is not (a feasible set with no point inside
+/// every bound, an ill-conditioned active set) may end as max_iterations, but what is called
+/// optimal must be.
+#[test]
+fn constructed_optima_degenerate_and_ill_conditioned_are_found() {
+    let mut rng = Xorshift(0x9E37_79B9_7F4A_7C15);
+    let mut w = Work::default();
+    let mut lambda = Vec::new();
+    let (mut solved, mut posed) = (0, 0);
+    for case in 0..3000 {
+        let c = constructed(&mut rng);
+        let qp = &c.qp;
+        let (j, v, m) = (qp.rows, qp.vars, qp.muscles);
+        posed += c.well_posed as usize;
+        for warm in [false, true] {
+            if !warm {
+                w.forget();
+                lambda = vec![0.0; j];
+            } else {
+                lambda.resize(j, 0.0);
+            }
+            let (status, _) = solve(qp, &mut lambda, &mut w);
+            let at = format!(
+                "case {case} ({} warm: {warm}): {status:?}",
+                if c.well_posed { "well posed" } else { "not well posed" }
+            );
+            if c.well_posed {
+                assert_eq!(status, Status::Optimal, "{at}");
+            }
+            if status != Status::Optimal {
+                continue;
+            }
+            solved += 1;
+            let x = w.solution()[..v].to_vec();
+            let col = |i: usize| &qp.at[i * j..(i + 1) * j];
+            let mut size = qp.b.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            let mut res = qp.b.clone();
+            for i in 0..v {
+                for r in 0..j {
+                    res[r] -= col(i)[r] * x[i];
+                }
+                size = size.max(x[i].abs() * qp.colmax[i]);
+            }
+            let worst = res.iter().fold(0.0f64, |a, g| a.max(g.abs()));
+            assert!(worst <= 1e-11 * size, "{at}: residual {worst:e} of {size:e}");
+            for i in 0..v {
+                let s: f64 = (0..j).map(|r| col(i)[r] * lambda[r]).sum();
+                let y = s * qp.curv[i];
+                let f = qp.scale[i];
+                if i >= m {
+                    assert!(
+                        (x[i] - y).abs() <= 1e-8 * (x[i].abs() + 1e-3 * f),
+                        "{at}: reserve {i}: {} against {y}",
+                        x[i]
+                    );
+                    continue;
+                }
+                assert!((0.0..=f).contains(&x[i]), "{at}: muscle {i}: {} outside [0, {f}]", x[i]);
+                let ok = if x[i] == 0.0 {
+                    y <= 1e-8 * f
+                } else if x[i] == f {
+                    y >= (1.0 - 1e-8) * f
+                } else {
+                    (x[i] - y).abs() <= 1e-8 * f
+                };
+                assert!(ok, "{at}: muscle {i}: force {} against its minimiser {y} at λ {lambda:?}", x[i]);
+                if c.well_posed {
+                    assert!(
+                        (x[i] - c.x[i]).abs() <= 1e-8 * f,
+                        "{at}: muscle {i}: {} against the optimum {}",
+                        x[i],
+                        c.x[i]
+                    );
+                }
+            }
+        }
+    }
+    // Most problems are well posed, and most of the others are solved too.
+    assert!(posed > 1000 && solved > 5500, "{posed} well posed, {solved} of 6000 solves optimal");
+}

@@ -1850,3 +1850,11 @@ fn write_sample(
         b[lo] = status as u8 as f64;
     }
 }
+
+impl Work {
+    /// The solution of the last [`solve`] or [`solve_linear`]: the muscles' forces, then the
+    /// reserves' torques (the values the batch writes for a sample).
+    pub fn solution(&self) -> &[f64] {
+        &self.x
+    }
+}
