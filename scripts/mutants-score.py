@@ -1,14 +1,19 @@
 #!/usr/bin/env python3
 """The score of one or more cargo-mutants runs of the core, per file and in all.
 
-    python3 scripts/mutants-score.py mutants.out [other/mutants.out ...]
+    python3 scripts/mutants-score.py mutants.out [other/mutants.out ...] [--save FILE]
 
-Reads each run's outcomes.json (a mutant tested in several runs counts once, with the
-outcome of the last run given) and scripts/mutants-equivalent.txt, and prints, per file:
+Reads each run's outcomes.json, or a file of outcomes saved by --save (a mutant tested in
+several runs counts once, with the outcome of the last run given), and
+scripts/mutants-equivalent.txt, and prints, per file:
 mutants tested, caught, timed out (counted as caught: the tests did not pass), unviable (did
 not build), missed and listed as equivalent, and missed but not listed, which are the gaps.
 The score is (caught + timeouts) / (caught + timeouts + gaps). Exits with status 1 when a
 mutant listed as equivalent was caught (the list is then wrong about it).
+
+--save FILE writes the merged outcomes, one mutant a line ("outcome<TAB>name", sorted), so
+that they can be committed and counted again without the runs' directories:
+scripts/mutants-outcomes.tsv is that file for the runs the README counts.
 """
 
 import json
@@ -30,6 +35,11 @@ def equivalents() -> set[str]:
 def outcomes(dirs: list[str]) -> dict[str, str]:
     last: dict[str, str] = {}
     for d in dirs:
+        if pathlib.Path(d).is_file():
+            for line in pathlib.Path(d).read_text().splitlines():
+                summary, name = line.split("\t", 1)
+                last[name] = summary
+            continue
         path = pathlib.Path(d) / "outcomes.json"
         for o in json.loads(path.read_text())["outcomes"]:
             scenario = o["scenario"]
@@ -42,11 +52,22 @@ def outcomes(dirs: list[str]) -> dict[str, str]:
 
 
 def main() -> int:
-    if len(sys.argv) < 2:
+    args = sys.argv[1:]
+    save = None
+    if "--save" in args:
+        i = args.index("--save")
+        if i + 1 >= len(args):
+            print("--save needs a file name", file=sys.stderr)
+            return 2
+        save = args[i + 1]
+        del args[i : i + 2]
+    if not args:
         print(__doc__, file=sys.stderr)
         return 2
     eq = equivalents()
-    got = outcomes(sys.argv[1:])
+    got = outcomes(args)
+    if save:
+        pathlib.Path(save).write_text("".join(f"{got[n]}\t{n}\n" for n in sorted(got)))
     table: dict[str, Counter] = defaultdict(Counter)
     gaps, wrong = [], []
     for name, summary in sorted(got.items()):

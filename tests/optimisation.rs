@@ -72,8 +72,9 @@ fn enumerate(p: &Plain) -> Option<DVector<f64>> {
             0 => s[i] <= tol,
             2 => s[i] >= p.h[i] * p.upper[i] - tol,
             // To the same 1e-9 as the signs: a muscle at its kink (zero force and zero
-            // multiplier) is free with a force of rounding size, of either sign.
-            _ => x[i] >= -1e-9 * p.upper[i] && x[i] <= p.upper[i] * (1.0 + 1e-9),
+            // multiplier) is free with a force of rounding size, of either sign. Rounding
+            // size is that of the largest variable, when the forces are far below F_max.
+            _ => x[i] >= -1e-9 * p.upper[i].min(x.amax()) && x[i] <= p.upper[i] * (1.0 + 1e-9),
         });
         if ok {
             let cost: f64 = (0..v).map(|i| 0.5 * p.h[i] * x[i] * x[i]).sum();
@@ -502,67 +503,118 @@ fn each_chunk_of_a_batch_gives_what_it_gives_alone() {
 #[test]
 fn trajectory_through_changing_active_sets_is_optimal_everywhere() {
     let chain = swing();
-    let (big_n, n, m) = (3000, 2, 5);
+    let big_n = 3000;
     let (th, thd, thdd) = swing_motion(big_n);
     let w = 2.0 * std::f64::consts::PI;
-    let reserves = [30.0, 30.0];
     // The max_force of each muscle of `swing`.
     let model_max = [1500.0, 1200.0, 900.0, 1100.0, 400.0];
+    let m = model_max.len();
     let scaled: Vec<f64> = (0..big_n * m)
         .map(|e| model_max[e % m] * (0.75 + 0.25 * (3.0 * w * (e / m) as f64 / big_n as f64 + (e % m) as f64).sin()))
         .collect();
-    let arms = moment_arms(&chain, &th, seq()).unwrap();
-    for per_sample in [false, true] {
-        let max_forces = if per_sample { MaxForces::PerSample(&scaled) } else { MaxForces::Model };
-        let settings = Settings { reserves: Some(&reserves), max_forces, parallelism: seq(), ..Default::default() };
-        let so = static_optimization(&chain, &Inputs::new(&th, &thd, &thdd), &settings).unwrap();
-        let mut changes = 0;
-        let mut predicted = 0;
-        let mut last: Option<Vec<u8>> = None;
-        for s in 0..big_n {
-            let fmax: Vec<f64> = if per_sample { scaled[s * m..(s + 1) * m].to_vec() } else { model_max.to_vec() };
-            let a = DMatrix::from_fn(n, m + n, |r, c| {
-                if c < m {
-                    arms[(s * n + r) * m + c]
-                } else if c - m == r {
-                    1.0
-                } else {
-                    0.0
-                }
-            });
-            let b = DVector::from_iterator(n, (0..n).map(|k| so.joint_torque[s * n + k]));
-            let h: Vec<f64> =
-                (0..m + n).map(|i| if i < m { 2.0 / (fmax[i] * fmax[i]) } else { 2.0 / (30.0 * 30.0) }).collect();
-            let upper: Vec<f64> = (0..m + n).map(|i| if i < m { fmax[i] } else { f64::INFINITY }).collect();
-            let x = enumerate(&Plain { a, b, h: h.clone(), upper, muscles: m }).expect("feasible with reserves");
-            assert_eq!(so.status[s], 0.0, "sample {s}");
-            for i in 0..m {
-                let got = so.muscle_forces[s * m + i];
-                assert!((got - x[i]).abs() <= 1e-8 * fmax[i], "sample {s}, F_{i} = {got} vs {}", x[i]);
-                let act = so.activation[s * m + i];
-                assert!((act - x[i] / fmax[i]).abs() <= 1e-8, "sample {s}, a_{i} = {act} vs {}", x[i] / fmax[i]);
-            }
-            for k in 0..n {
-                let got = so.reserve_torque[s * n + k];
-                assert!((got - x[m + k]).abs() <= 1e-8 * 30.0, "sample {s}, r_{k} = {got} vs {}", x[m + k]);
-            }
-            let cost: f64 = (0..m + n).map(|i| 0.5 * h[i] * x[i] * x[i]).sum();
-            assert!(
-                (so.objective[s] - cost).abs() <= 1e-9 * cost.max(1e-12),
-                "sample {s}: {} vs {cost}",
-                so.objective[s]
-            );
-            predicted += usize::from(so.iterations[s] == 1.0);
-            let set: Vec<u8> =
-                (0..m).map(|i| u8::from(x[i] > 1e-9 * fmax[i]) + u8::from(x[i] >= fmax[i] * (1.0 - 1e-12))).collect();
-            changes += usize::from(last.as_ref().is_some_and(|l| *l != set));
-            last = Some(set);
-        }
-        // The motion must cross bounds for the test to test the crossing, and most samples
-        // must be settled by the prediction for it to test that.
-        assert!(changes >= 6, "the active set changed only {changes} times");
-        assert!(predicted >= big_n * 9 / 10, "{predicted} of {big_n} samples predicted");
+    for per_sample in [None, Some(&scaled[..])] {
+        optimal_along(&chain, (&th, &thd, &thdd), per_sample, &model_max, 1.0);
     }
+}
+
+/// The same trajectory slowed down a hundred-millionfold in its accelerations (ten-thousandfold in its
+/// velocities), without gravity: joint torques of about 1e-8 N m. Reserves and muscles alike then carry
+/// 1e-8 of what they carried, and no upper bound is reached, but muscles still switch off where the torque
+/// they serve changes sign. The solver's tests are relative to the sample's terms: the prediction and the
+/// Newton loop must settle these samples as they settle torques of newton metres, against the enumeration
+/// at every sample, to the same relative precision.
+#[test]
+fn a_trajectory_of_tiny_torques_is_optimal_everywhere() {
+    let mut spec = swing().spec().clone();
+    spec.gravity = [0.0, 0.0];
+    let chain = Chain::new(spec).unwrap();
+    let (th, thd, thdd) = swing_motion(3000);
+    let thd: Vec<f64> = thd.iter().map(|x| x * 1e-4).collect();
+    let thdd: Vec<f64> = thdd.iter().map(|x| x * 1e-8).collect();
+    optimal_along(&chain, (&th, &thd, &thdd), None, &[1500.0, 1200.0, 900.0, 1100.0, 400.0], 1e-8);
+}
+
+/// Static optimisation of [`swing`]-shaped `chain` along `motion` (θ, θ̇, θ̈), with reserves of 30 N m and
+/// the bounds `per_sample` (or the model's, `model_max`), checked against the enumeration at every sample;
+/// `unit` is the size of the torques against the swing's (the tolerances scale with it).
+fn optimal_along(
+    chain: &Chain,
+    motion: (&[f64], &[f64], &[f64]),
+    per_sample: Option<&[f64]>,
+    model_max: &[f64],
+    unit: f64,
+) {
+    let (th, thd, thdd) = motion;
+    let (n, m) = (2, model_max.len());
+    let big_n = th.len() / n;
+    let reserves = [30.0, 30.0];
+    let arms = moment_arms(chain, th, seq()).unwrap();
+    let max_forces = match per_sample {
+        Some(f) => MaxForces::PerSample(f),
+        None => MaxForces::Model,
+    };
+    let settings = Settings { reserves: Some(&reserves), max_forces, parallelism: seq(), ..Default::default() };
+    let so = static_optimization(chain, &Inputs::new(th, thd, thdd), &settings).unwrap();
+    let mut changes = 0;
+    let mut predicted = 0;
+    let mut last: Option<Vec<u8>> = None;
+    for s in 0..big_n {
+        let fmax: Vec<f64> = match per_sample {
+            Some(f) => f[s * m..(s + 1) * m].to_vec(),
+            None => model_max.to_vec(),
+        };
+        let a = DMatrix::from_fn(n, m + n, |r, c| {
+            if c < m {
+                arms[(s * n + r) * m + c]
+            } else if c - m == r {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        let b = DVector::from_iterator(n, (0..n).map(|k| so.joint_torque[s * n + k]));
+        let h: Vec<f64> =
+            (0..m + n).map(|i| if i < m { 2.0 / (fmax[i] * fmax[i]) } else { 2.0 / (30.0 * 30.0) }).collect();
+        let upper: Vec<f64> = (0..m + n).map(|i| if i < m { fmax[i] } else { f64::INFINITY }).collect();
+        // The enumeration's tolerances are absolute at the scale of the swing (newton metres): it
+        // solves the problem in units of `unit` (forces x / unit, torques b / unit, bounds
+        // F_max / unit, curvatures h unit²: the same optimum, scaled).
+        let scaled = Plain {
+            a,
+            b: b / unit,
+            h: h.iter().map(|h| h * unit * unit).collect(),
+            upper: upper.iter().map(|u| u / unit).collect(),
+            muscles: m,
+        };
+        let x = enumerate(&scaled).expect("feasible with reserves") * unit;
+        assert_eq!(so.status[s], 0.0, "sample {s}");
+        for i in 0..m {
+            let got = so.muscle_forces[s * m + i];
+            assert!((got - x[i]).abs() <= 1e-8 * unit * fmax[i], "sample {s}, F_{i} = {got} vs {}", x[i]);
+            let act = so.activation[s * m + i];
+            assert!((act - x[i] / fmax[i]).abs() <= 1e-8 * unit, "sample {s}, a_{i} = {act} vs {}", x[i] / fmax[i]);
+        }
+        for k in 0..n {
+            let got = so.reserve_torque[s * n + k];
+            assert!((got - x[m + k]).abs() <= 1e-8 * unit * 30.0, "sample {s}, r_{k} = {got} vs {}", x[m + k]);
+        }
+        let cost: f64 = (0..m + n).map(|i| 0.5 * h[i] * x[i] * x[i]).sum();
+        assert!(
+            (so.objective[s] - cost).abs() <= 1e-9 * cost.max(1e-12 * unit * unit),
+            "sample {s}: {} vs {cost}",
+            so.objective[s]
+        );
+        predicted += usize::from(so.iterations[s] == 1.0);
+        let set: Vec<u8> = (0..m)
+            .map(|i| u8::from(x[i] > 1e-9 * unit * fmax[i]) + u8::from(x[i] >= fmax[i] * (1.0 - 1e-12)))
+            .collect();
+        changes += usize::from(last.as_ref().is_some_and(|l| *l != set));
+        last = Some(set);
+    }
+    // The motion must cross bounds for the test to test the crossing, and most samples
+    // must be settled by the prediction for it to test that.
+    assert!(changes >= 6, "the active set changed only {changes} times");
+    assert!(predicted >= big_n * 9 / 10, "{predicted} of {big_n} samples predicted");
 }
 
 /// One joint, no bound active, p = 2: F_m = τ r_m F_max,m² / Σ_j r_j² F_max,j² (stationarity
