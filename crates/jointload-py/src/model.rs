@@ -1169,7 +1169,8 @@ impl PyChain {
     /// of a trajectory start from the previous sample's multipliers. A sample whose torques
     /// the bounded muscles cannot produce (no reserves) is "infeasible" (proved by a
     /// certificate whose margin exceeds 1e-9 of the terms it compares), one that does not
-    /// converge, or is infeasible by less than that, is "max_iterations"; both have NaN
+    /// converge, is infeasible by less than that, or asks exactly the most its muscles can
+    /// give, is "max_iterations"; both have NaN
     /// forces, and the batch goes on. Raises
     /// ModelError when a chosen joint is spanned by no muscle and there are no reserves.
     /// Joint loads from the estimates: inverse_dynamics(..., muscle_forces=so.muscle_forces).

@@ -70,9 +70,9 @@
 //! A sample whose torques no tensions within the bounds can produce is "infeasible": the dual is
 //! unbounded, and the iterates are tested for a certificate, a direction d with $d^{\mathsf T}\tau >
 //! \max_{0 \le F \le F_{\max}} d^{\mathsf T}RF$ by more than 1e-9 of |dᵀτ| + Σ F_max |(Rᵀd)_m|. With
-//! reserves every sample is feasible. A sample that neither converges nor is proved infeasible (as
-//! one infeasible by less than that margin) within [`MAX_ITERATIONS`] (or [`PROXIMAL_STEPS`]) is
-//! "max_iterations". Either way its forces are NaN, and the other samples are not affected.
+//! reserves every sample is feasible. A sample that neither converges nor is proved infeasible within
+//! [`MAX_ITERATIONS`] (or [`PROXIMAL_STEPS`]) is "max_iterations": one infeasible by less than that margin,
+//! or one asking exactly the most its muscles can give. Either way its forces are NaN, and the other samples are not affected.
 //!
 //! ## The linear algebra
 //!
