@@ -513,8 +513,11 @@ fn trajectory_through_changing_active_sets_is_optimal_everywhere() {
         .map(|e| model_max[e % m] * (0.75 + 0.25 * (3.0 * w * (e / m) as f64 / big_n as f64 + (e % m) as f64).sin()))
         .collect();
     for per_sample in [None, Some(&scaled[..])] {
-        optimal_along(&chain, (&th, &thd, &thdd), per_sample, &model_max, 1.0);
+        optimal_along(&chain, (&th, &thd, &thdd), per_sample, &model_max, None, 1.0);
     }
+    // Weights other than 1 (the objective's terms w (F / F_max)², written four samples at a
+    // time where the prediction settles them).
+    optimal_along(&chain, (&th, &thd, &thdd), None, &model_max, Some(&[1.5, 0.7, 1.0, 2.0, 0.5]), 1.0);
 }
 
 /// The same trajectory slowed down a hundred-millionfold in its accelerations (ten-thousandfold in its
@@ -531,17 +534,19 @@ fn a_trajectory_of_tiny_torques_is_optimal_everywhere() {
     let (th, thd, thdd) = swing_motion(3000);
     let thd: Vec<f64> = thd.iter().map(|x| x * 1e-4).collect();
     let thdd: Vec<f64> = thdd.iter().map(|x| x * 1e-8).collect();
-    optimal_along(&chain, (&th, &thd, &thdd), None, &[1500.0, 1200.0, 900.0, 1100.0, 400.0], 1e-8);
+    optimal_along(&chain, (&th, &thd, &thdd), None, &[1500.0, 1200.0, 900.0, 1100.0, 400.0], None, 1e-8);
 }
 
 /// Static optimisation of [`swing`]-shaped `chain` along `motion` (θ, θ̇, θ̈), with reserves of 30 N m and
-/// the bounds `per_sample` (or the model's, `model_max`), checked against the enumeration at every sample;
+/// the bounds `per_sample` (or the model's, `model_max`) and the muscles' `weights` (or 1), checked against the
+/// enumeration at every sample;
 /// `unit` is the size of the torques against the swing's (the tolerances scale with it).
 fn optimal_along(
     chain: &Chain,
     motion: (&[f64], &[f64], &[f64]),
     per_sample: Option<&[f64]>,
     model_max: &[f64],
+    weights: Option<&[f64]>,
     unit: f64,
 ) {
     let (th, thd, thdd) = motion;
@@ -553,8 +558,10 @@ fn optimal_along(
         Some(f) => MaxForces::PerSample(f),
         None => MaxForces::Model,
     };
-    let settings = Settings { reserves: Some(&reserves), max_forces, parallelism: seq(), ..Default::default() };
+    let settings =
+        Settings { reserves: Some(&reserves), max_forces, weights, parallelism: seq(), ..Default::default() };
     let so = static_optimization(chain, &Inputs::new(th, thd, thdd), &settings).unwrap();
+    let weight = |i: usize| weights.map_or(1.0, |w| w[i]);
     let mut changes = 0;
     let mut predicted = 0;
     let mut last: Option<Vec<u8>> = None;
@@ -573,8 +580,9 @@ fn optimal_along(
             }
         });
         let b = DVector::from_iterator(n, (0..n).map(|k| so.joint_torque[s * n + k]));
-        let h: Vec<f64> =
-            (0..m + n).map(|i| if i < m { 2.0 / (fmax[i] * fmax[i]) } else { 2.0 / (30.0 * 30.0) }).collect();
+        let h: Vec<f64> = (0..m + n)
+            .map(|i| if i < m { 2.0 * weight(i) / (fmax[i] * fmax[i]) } else { 2.0 / (30.0 * 30.0) })
+            .collect();
         let upper: Vec<f64> = (0..m + n).map(|i| if i < m { fmax[i] } else { f64::INFINITY }).collect();
         // The enumeration's tolerances are absolute at the scale of the swing (newton metres): it
         // solves the problem in units of `unit` (forces x / unit, torques b / unit, bounds
