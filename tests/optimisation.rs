@@ -1441,3 +1441,75 @@ fn constructed_optima_degenerate_and_ill_conditioned_are_found() {
     // Most problems are well posed, and most of the others are solved too.
     assert!(posed > 1000 && solved > 5500, "{posed} well posed, {solved} of 6000 solves optimal");
 }
+
+/// A non-finite moment arm (given as data) or bound (given per sample) makes its sample
+/// "non_finite_input" with NaN forces, though its joint torques are finite, on the path of
+/// the samples settled four at a time as on the one-sample path (a sample at either place in
+/// a trajectory); the other samples are solved.
+#[test]
+fn a_non_finite_moment_arm_or_bound_makes_a_non_finite_sample() {
+    let chain = swing();
+    let (n, m, big_n) = (2, 5, 64);
+    let (th, thd, thdd) = swing_motion(big_n);
+    let thdd: Vec<f64> = thdd.iter().map(|x| x * 0.2).collect();
+    let model_max = [1500.0, 1200.0, 900.0, 1100.0, 400.0];
+    let reserves = [30.0, 30.0];
+    let clean = moment_arms(&chain, &th, seq()).unwrap();
+    let bounds: Vec<f64> = (0..big_n * m).map(|e| model_max[e % m]).collect();
+    let cases: [(usize, &str, f64); 6] = [
+        (13, "arm", f64::NAN),
+        (30, "arm", f64::INFINITY),
+        (47, "arm", f64::NEG_INFINITY),
+        (22, "bound", f64::NAN),
+        (41, "bound", f64::INFINITY),
+        (1, "arm", f64::NAN),
+    ];
+    for (bad, what, value) in cases {
+        let mut arms = clean.clone();
+        let mut fmax = bounds.clone();
+        if what == "arm" {
+            arms[(bad * n + 1) * m + 2] = value;
+        } else {
+            fmax[bad * m + 3] = value;
+        }
+        let settings = Settings {
+            reserves: Some(&reserves),
+            moment_arms: Some(&arms),
+            max_forces: MaxForces::PerSample(&fmax),
+            parallelism: seq(),
+            ..Default::default()
+        };
+        let so = static_optimization(&chain, &Inputs::new(&th, &thd, &thdd), &settings).unwrap();
+        for s in 0..big_n {
+            let want = if s == bad { Status::NonFiniteInput } else { Status::Optimal };
+            assert_eq!(so.status[s], want as u8 as f64, "{what} {value} at sample {bad}: sample {s}");
+            assert!(so.joint_torque[s * n..(s + 1) * n].iter().all(|x| x.is_finite()), "sample {s}");
+            assert_eq!(
+                so.muscle_forces[s * m..(s + 1) * m].iter().all(|x| x.is_nan()),
+                s == bad,
+                "{what} {value} at sample {bad}: sample {s}"
+            );
+        }
+    }
+}
+
+/// Coincident attachments reported for the sample they happen at, also past the first chunk
+/// of 256 samples, whose inverse dynamics and moment arms are computed for a window of the
+/// batch: a muscle from (0.1, 0) on the base to (0.1, 0) on a link hinged at the origin has no
+/// line of action when θ = 0, here at sample 300 only.
+#[test]
+fn coincident_attachments_are_reported_at_their_sample() {
+    let chain = Chain::new(ChainSpec {
+        links: vec![Link::new("l", 0.3, 1.0, [0.1, 0.0], 0.01)],
+        muscles: vec![Muscle::new("m", ("base", [0.1, 0.0]), ("l", [0.1, 0.0])).with_max_force(100.0)],
+        ..Default::default()
+    })
+    .unwrap();
+    for at in [300, 3, 511, 512] {
+        let mut theta = vec![0.5; 600];
+        theta[at] = 0.0;
+        let zero = vec![0.0; 600];
+        let e = static_optimization(&chain, &Inputs::new(&theta, &zero, &zero), &Settings::default()).unwrap_err();
+        assert!(matches!(e, Error::CoincidentAttachments { sample, muscle: 0, .. } if sample == at), "{at}: {e}");
+    }
+}
