@@ -788,12 +788,7 @@ fn bad_settings_are_typed_errors() {
 /// between two reserves and report one).
 #[test]
 fn empty_and_repeated_joints_are_typed_errors() {
-    let chain = Chain::new(ChainSpec {
-        links: vec![Link::new("l", 0.3, 1.0, [0.1, 0.0], 0.01)],
-        muscles: vec![Muscle::new("m", ("base", [0.0, 0.05]), ("l", [0.05, 0.0])).with_max_force(100.0)],
-        ..Default::default()
-    })
-    .unwrap();
+    let chain = one_link(Muscle::new("m", ("base", [0.0, 0.05]), ("l", [0.05, 0.0])).with_max_force(100.0));
     let (th, z) = ([0.1], [0.0]);
     let inputs = Inputs::new(&th, &z, &z);
     let reserves = [10.0];
@@ -1499,12 +1494,7 @@ fn a_non_finite_moment_arm_or_bound_makes_a_non_finite_sample() {
 /// line of action when θ = 0, here at sample 300 only.
 #[test]
 fn coincident_attachments_are_reported_at_their_sample() {
-    let chain = Chain::new(ChainSpec {
-        links: vec![Link::new("l", 0.3, 1.0, [0.1, 0.0], 0.01)],
-        muscles: vec![Muscle::new("m", ("base", [0.1, 0.0]), ("l", [0.1, 0.0])).with_max_force(100.0)],
-        ..Default::default()
-    })
-    .unwrap();
+    let chain = one_link(Muscle::new("m", ("base", [0.1, 0.0]), ("l", [0.1, 0.0])).with_max_force(100.0));
     for at in [300, 3, 511, 512] {
         let mut theta = vec![0.5; 600];
         theta[at] = 0.0;
@@ -1512,4 +1502,15 @@ fn coincident_attachments_are_reported_at_their_sample() {
         let e = static_optimization(&chain, &Inputs::new(&theta, &zero, &zero), &Settings::default()).unwrap_err();
         assert!(matches!(e, Error::CoincidentAttachments { sample, muscle: 0, .. } if sample == at), "{at}: {e}");
     }
+}
+
+/// A one-link chain (link "l": 0.3 m, 1 kg, centre of mass at 0.1 m, 0.01 kg m²) with one
+/// muscle, under the default gravity.
+fn one_link(muscle: Muscle) -> Chain {
+    Chain::new(ChainSpec {
+        links: vec![Link::new("l", 0.3, 1.0, [0.1, 0.0], 0.01)],
+        muscles: vec![muscle],
+        ..Default::default()
+    })
+    .unwrap()
 }
