@@ -16,6 +16,7 @@ that they can be committed and counted again without the runs' directories:
 scripts/mutants-outcomes.tsv is that file for the runs the README counts.
 """
 
+import argparse
 import json
 import pathlib
 import sys
@@ -52,22 +53,14 @@ def outcomes(dirs: list[str]) -> dict[str, str]:
 
 
 def main() -> int:
-    args = sys.argv[1:]
-    save = None
-    if "--save" in args:
-        i = args.index("--save")
-        if i + 1 >= len(args):
-            print("--save needs a file name", file=sys.stderr)
-            return 2
-        save = args[i + 1]
-        del args[i : i + 2]
-    if not args:
-        print(__doc__, file=sys.stderr)
-        return 2
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", nargs="+", help="mutants.out directories or saved outcome files")
+    parser.add_argument("--save", metavar="FILE", help="write the merged outcomes to FILE")
+    args = parser.parse_args()
     eq = equivalents()
-    got = outcomes(args)
-    if save:
-        pathlib.Path(save).write_text("".join(f"{got[n]}\t{n}\n" for n in sorted(got)))
+    got = outcomes(args.runs)
+    if args.save:
+        pathlib.Path(args.save).write_text("".join(f"{got[n]}\t{n}\n" for n in sorted(got)))
     table: dict[str, Counter] = defaultdict(Counter)
     gaps, wrong = [], []
     for name, summary in sorted(got.items()):

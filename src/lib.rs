@@ -142,18 +142,40 @@ pub fn arb_case(max_n: usize, n_samples: usize) -> impl Strategy<Value = Case> {
     })
 }
 
-/// A seeded, deterministic case for benchmarks: `n` links, `n_samples` samples, with or
-/// without one muscle per joint pair and one contact per link.
-pub fn seeded_case(n: usize, n_samples: usize, loads: bool, seed: u64) -> Case {
-    let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-    let mut next = move || {
-        // SplitMix64: a fixed, dependency-free sequence so benchmark inputs never change.
-        state = state.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = state;
+/// A fixed, dependency-free stream of numbers (SplitMix64), so that seeded inputs never
+/// change.
+pub struct Stream(u64);
+
+impl Stream {
+    pub fn new(seed: u64) -> Stream {
+        Stream(seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407))
+    }
+
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
         ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    /// Uniform in 0..n.
+    pub fn below(&mut self, n: usize) -> usize {
+        ((self.unit() * n as f64) as usize).min(n - 1)
+    }
+}
+
+/// A seeded, deterministic case for benchmarks: `n` links, `n_samples` samples, with or
+/// without one muscle per joint pair and one contact per link.
+pub fn seeded_case(n: usize, n_samples: usize, loads: bool, seed: u64) -> Case {
+    let mut stream = Stream::new(seed);
+    let mut next = move || stream.unit();
     let links: Vec<Link> = (0..n)
         .map(|i| {
             let l = 0.1 + 0.4 * next();

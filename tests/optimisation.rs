@@ -13,7 +13,7 @@ use jointload::optimisation::{
     STATUS,
 };
 use jointload::{Chain, ChainSpec, Error, Inputs, Link, Muscle, Parallelism};
-use jointload_suite::{arb_case, Case};
+use jointload_suite::{arb_case, Case, Stream};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 
@@ -1231,27 +1231,6 @@ fn an_infeasible_joint_beside_an_unloaded_one_is_proved_infeasible() {
     assert_eq!(status, Status::Infeasible);
 }
 
-/// A deterministic stream of numbers for the constructed problems (xorshift64).
-struct Xorshift(u64);
-
-impl Xorshift {
-    /// Uniform in [0, 1).
-    fn unit(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        ((self.unit() * n as f64) as usize).min(n - 1)
-    }
-}
-
 /// A p = 2 problem whose optimum is known by construction, with that optimum: x and λ.
 struct Constructed {
     qp: Qp,
@@ -1275,7 +1254,7 @@ struct Constructed {
 ///   to 1e-3);
 /// - F_max over four decades (curvatures over eight);
 /// - reserves.
-fn constructed(rng: &mut Xorshift) -> Constructed {
+fn constructed(rng: &mut Stream) -> Constructed {
     let j = 1 + rng.below(3);
     let m = j + 1 + rng.below(5);
     let mut at: Vec<f64> = (0..j * m).map(|_| rng.range(-0.06, 0.06)).collect();
@@ -1361,7 +1340,7 @@ fn constructed(rng: &mut Xorshift) -> Constructed {
 /// optimal must be.
 #[test]
 fn constructed_optima_degenerate_and_ill_conditioned_are_found() {
-    let mut rng = Xorshift(0x9E37_79B9_7F4A_7C15);
+    let mut rng = Stream::new(20261225);
     let mut w = Work::default();
     let mut lambda = Vec::new();
     let (mut solved, mut posed) = (0, 0);
