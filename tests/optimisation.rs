@@ -9,8 +9,8 @@
 
 use jointload::dynamics::moment_arms;
 use jointload::optimisation::{
-    solve, solve_linear, static_optimization, MaxForces, Qp, Settings, Status, Work, MAX_ITERATIONS, PROXIMAL_STEPS,
-    STATUS,
+    solve, solve_linear, static_optimization, MaxForces, Qp, Settings, Settled, Status, Work, MAX_ITERATIONS,
+    PROXIMAL_STEPS, STATUS,
 };
 use jointload::{Chain, ChainSpec, Error, Inputs, Link, Muscle, Parallelism};
 use jointload_suite::{arb_case, Case, Stream};
@@ -369,6 +369,11 @@ proptest! {
             parallelism: seq(),
         };
         let so = static_optimization(ch, &inputs, &settings).unwrap();
+        // In general position (no optimum at a vertex with no free muscle, as in
+        // `a_vertex_with_no_free_muscle_is_optimal`), each optimum is proved by the exact
+        // solution of the active set a proximal step reaches.
+        let optimal = so.status.iter().filter(|&&x| x == 0.0).count();
+        prop_assert_eq!(so.settled, Settled { linear_active_set: optimal, ..Default::default() });
         let nj = joints.len();
         for s in 0..case.n_samples {
             let a = DMatrix::from_fn(nj, m, |r, c| arms[(s * n + joints[r] - 1) * m + c]);
@@ -470,7 +475,7 @@ fn swing_motion(big_n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
 /// private) starts cold: zero multipliers, no active set known. The estimates therefore do
 /// not depend on how a batch is split among threads. The samples of a chunk get the same
 /// forces, reserve torques and statuses, bit for bit, and the same iteration counts as in a
-/// batch of their own.
+/// batch of their own, and they are settled by the same paths.
 #[test]
 fn each_chunk_of_a_batch_gives_what_it_gives_alone() {
     let (chain, m) = (swing(), 5);
@@ -479,7 +484,8 @@ fn each_chunk_of_a_batch_gives_what_it_gives_alone() {
     let settings = Settings { reserves: Some(&reserves), parallelism: seq(), ..Default::default() };
     let whole = static_optimization(&chain, &Inputs::new(&th, &thd, &thdd), &settings).unwrap();
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-    for c in 1..3 {
+    let mut paths = [0; 6];
+    for c in 0..3 {
         let (a, b) = (c * 256, (c + 1) * 256);
         let alone = static_optimization(
             &chain,
@@ -491,7 +497,11 @@ fn each_chunk_of_a_batch_gives_what_it_gives_alone() {
         assert_eq!(bits(&whole.reserve_torque[a * 2..b * 2]), bits(&alone.reserve_torque), "chunk {c}: reserves");
         assert_eq!(bits(&whole.status[a..b]), bits(&alone.status), "chunk {c}: status");
         assert_eq!(bits(&whole.iterations[a..b]), bits(&alone.iterations), "chunk {c}: iterations");
+        for (p, c) in paths.iter_mut().zip(alone.settled.counts()) {
+            *p += c.1;
+        }
     }
+    assert_eq!(whole.settled.counts().map(|c| c.1), paths);
 }
 
 /// A smooth, densely sampled trajectory whose active sets change (bounds reached and left), with the bounds of
@@ -565,6 +575,7 @@ fn optimal_along(
     let mut changes = 0;
     let mut predicted = 0;
     let mut last: Option<Vec<u8>> = None;
+    let mut sets = Vec::with_capacity(big_n);
     for s in 0..big_n {
         let fmax: Vec<f64> = match per_sample {
             Some(f) => f[s * m..(s + 1) * m].to_vec(),
@@ -617,12 +628,57 @@ fn optimal_along(
             .map(|i| u8::from(x[i] > 1e-9 * unit * fmax[i]) + u8::from(x[i] >= fmax[i] * (1.0 - 1e-12)))
             .collect();
         changes += usize::from(last.as_ref().is_some_and(|l| *l != set));
-        last = Some(set);
+        last = Some(set.clone());
+        sets.push(set);
     }
     // The motion must cross bounds for the test to test the crossing, and most samples
     // must be settled by the prediction for it to test that.
     assert!(changes >= 6, "the active set changed only {changes} times");
     assert!(predicted >= big_n * 9 / 10, "{predicted} of {big_n} samples predicted");
+    let mut got = so.settled;
+    (got.newton, got.exact_active_set) = (got.newton + got.exact_active_set, 0);
+    assert_eq!(settled_by_schedule(&sets, 256), got, "the paths that settled the samples");
+}
+
+/// The paths that settle the samples of a p = 2 batch in one thread, when every sample is optimal, from their
+/// optimal active sets `sets` (per muscle: 0 at zero, 1 free, 2 at F_max), by the schedule the module docs
+/// describe: each chunk of `chunk` samples starts cold (its first sample is solved by Newton's method); a sample
+/// after a solved one tries that one's active set, four samples at once when four are left in the chunk; a
+/// prediction is accepted exactly when the sample's optimal active set is the one tried (the active set's
+/// equalities then give the optimum, and any other set's solution violates a KKT condition of the sample); a
+/// sample refused by the four-sample prediction is solved on its own after the sample before it, and so tries
+/// that sample's set. Newton's method here counts its samples with those it ends by the exact solution of their
+/// active set (which is not told apart from outside).
+fn settled_by_schedule(sets: &[Vec<u8>], chunk: usize) -> Settled {
+    let mut e = Settled::default();
+    let alone = |e: &mut Settled, t: usize, known: bool| {
+        if known && sets[t] == sets[t - 1] {
+            e.prediction += 1;
+        } else {
+            e.newton += 1;
+        }
+    };
+    for c0 in (0..sets.len()).step_by(chunk) {
+        let c1 = (c0 + chunk).min(sets.len());
+        alone(&mut e, c0, false);
+        let mut s = c0 + 1;
+        while s < c1 {
+            if s + 4 > c1 {
+                alone(&mut e, s, true);
+                s += 1;
+                continue;
+            }
+            for t in s..s + 4 {
+                if sets[t] == sets[s - 1] {
+                    e.four_sample_prediction += 1;
+                } else {
+                    alone(&mut e, t, true);
+                }
+            }
+            s += 4;
+        }
+    }
+    e
 }
 
 /// One joint, no bound active, p = 2: F_m = τ r_m F_max,m² / Σ_j r_j² F_max,j² (stationarity
@@ -727,6 +783,9 @@ fn given_moment_arms_nan_samples_and_threads() {
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(&so.muscle_forces), bits(&two.muscle_forces), "threads");
     assert_eq!(bits(&so.iterations), bits(&two.iterations), "threads");
+    // Every optimal sample is counted once, by the path that settled it, whatever the thread count.
+    assert_eq!(so.settled.counts().iter().map(|c| c.1).sum::<usize>(), 699, "{:?}", so.settled);
+    assert_eq!(so.settled, two.settled, "threads");
 }
 
 #[test]
@@ -1197,6 +1256,7 @@ fn a_vertex_with_no_free_muscle_is_optimal() {
         assert_eq!(so.status[s], 0.0, "sample {s}");
         assert_eq!(&so.muscle_forces[2 * s..2 * s + 2], &[2.0 * tau[s], 0.0], "sample {s}");
     }
+    assert_eq!(so.settled, Settled { duality_gap: 2, ..Default::default() });
 }
 
 /// The infeasibility certificate's margin: a sample is proved infeasible when dᵀτ exceeds

@@ -134,7 +134,8 @@ def test_static_optimization() -> None:
     res = chain.static_optimization(x["theta"], x["theta_dot"], x["theta_ddot"], reserves=[1.0, 1.0, 1.0], joints=[2, 3])
     assert "optimal" in set(res.status.ravel())
     names = ("muscle_forces", "activation", "reserve_torque", "joint_torque", "objective", "iterations", "status",
-             "joints", "batch_shape")  # fmt: skip
+             "joints", "batch_shape", "settled")  # fmt: skip
+    assert sum(res.settled.values()) == np.count_nonzero(res.status == "optimal")
     for copy in round_trips(res):
         check(copy, res, names)
 
@@ -157,7 +158,10 @@ def test_a_tampered_state_is_a_typed_error() -> None:
     so = chain.static_optimization(x["theta"], x["theta_dot"], x["theta_ddot"], reserves=[1.0] * 3)
     rebuild, state = so.__reduce__()
     with pytest.raises(jl.InputError, match=r"status: expected a numpy.ndarray of strings"):
-        rebuild(*state[:-1], np.zeros((4, 6)))
+        rebuild(*state[:-2], np.zeros((4, 6)), state[-1])
+    for settled in ({**state[-1], "newton": -1}, {**state[-1], "other": 0}, dict(list(state[-1].items())[1:]), [0] * 6):
+        with pytest.raises(jl.InputError, match=r"settled: expected a dict of non-negative ints with the keys four_sample_prediction, "):
+            rebuild(*state[:-1], settled)
 
 
 def compute_there(chain: jl.Chain, x: dict[str, np.ndarray]) -> tuple[int, jl.InverseDynamics, jl.Induced]:

@@ -10,14 +10,14 @@
 use std::sync::Arc;
 
 use jointload::error::{fmt_shape, Extent};
-use jointload::optimisation::{static_optimization_into, MaxForces, Settings, STATUS};
+use jointload::optimisation::{static_optimization_into, MaxForces, Settings, Settled, STATUS};
 use jointload::outputs::{Dims, STATIC_OPTIMIZATION};
 use jointload::{Buffers, Chain, Output};
 use numpy::prelude::*;
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyTuple, PyType};
+use pyo3::types::{PyDict, PyTuple, PyType};
 
 use crate::arrays::{as_f64_array, freeze, guard, internal_error, slice, uninitialised, Raw};
 use crate::error::{invalid_option, shape, to_py};
@@ -218,11 +218,11 @@ pub fn static_optimization<'py>(
             static_optimization_into(chain, &inputs, &settings, out)
         }))
     });
-    match result {
-        Ok(Ok(())) => {}
+    let settled = match result {
+        Ok(Ok(settled)) => settled,
         Ok(Err(e)) => return Err(to_py(e)),
         Err(_) => return Err(internal_error()),
-    }
+    };
     drop(written);
     let code = |o: Output| arrays[STATIC_OPTIMIZATION.iter().position(|&x| x == o).unwrap_or(0)].clone().unbind();
     // The arrays made here become read-only; the caller's out= arrays stay as they were.
@@ -243,6 +243,7 @@ pub fn static_optimization<'py>(
         iterations: Lazy::from_core(code(Output::Iterations), samples, &batch),
         status: Lazy::from_core(code(Output::Status), samples, &batch),
         joints: PyTuple::new(py, &joints)?.unbind(),
+        settled: settled.counts().map(|(_, c)| c),
         batch,
     })
 }
@@ -351,7 +352,8 @@ impl Drop for Lazy {
 /// (inverse dynamics, distal form), N m; objective (...): the cost at the estimate;
 /// iterations (...): solver iterations (int64); status (...): "optimal", "infeasible",
 /// "max_iterations" or "non_finite_input" (jointload.STATUS). A sample that is not "optimal"
-/// has NaN forces, activations, reserves and objective. A result pickles.
+/// has NaN forces, activations, reserves and objective. settled: how many optimal samples
+/// each of the solver's paths settled (a dict). A result pickles.
 #[pyclass(frozen, module = "jointload._jointload", name = "StaticOptimization")]
 pub struct PyStaticOptimization {
     /// (..., M): the estimated muscle tensions, N.
@@ -374,6 +376,8 @@ pub struct PyStaticOptimization {
     /// The joints whose torques the muscles meet.
     #[pyo3(get)]
     joints: Py<PyTuple>,
+    /// The counts of `Settled::counts`, in its order.
+    settled: [usize; 6],
     batch: Vec<usize>,
 }
 
@@ -396,6 +400,23 @@ impl PyStaticOptimization {
         })
     }
 
+    /// How many of the optimal samples each of the solver's paths settled, a dict in this
+    /// order: "four_sample_prediction" and "prediction" (p = 2: by the previous sample's set
+    /// of muscles at their bounds, tried on four samples at once or on one), "newton"
+    /// (Newton's method on the dual), "exact_active_set" (Newton's method ended by the exact
+    /// solution of an ill-conditioned or degenerate active set), "linear_active_set" and
+    /// "duality_gap" (p = 1: by the exact solution of a proximal step's active set, or by
+    /// the closing of the duality gap). Every path ends at the same optimum to rounding; they
+    /// differ in cost, and the counts do not depend on the thread count.
+    #[getter]
+    fn settled<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, count) in Settled::default().counts().iter().map(|(n, _)| n).zip(self.settled) {
+            d.set_item(name, count)?;
+        }
+        Ok(d)
+    }
+
     /// The batch shape (theta's leading shape).
     #[getter]
     fn batch_shape<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
@@ -416,6 +437,7 @@ impl PyStaticOptimization {
             s.objective.clone_ref(py),
             Self::iterations(s, py)?,
             Self::status(s, py)?,
+            Self::settled(s, py)?,
         )
             .into_pyobject(py)?;
         Ok((slf.get_type().getattr("_from_state")?, state))
@@ -423,7 +445,8 @@ impl PyStaticOptimization {
 
     /// The inverse of `__reduce__`: a result from its batch shape, its joints and its arrays
     /// (muscle_forces and activation (..., M), reserve_torque and joint_torque (..., n),
-    /// objective, iterations (int) and status (str) (...)), checked against one another.
+    /// objective, iterations (int) and status (str) (...)), checked against one another, and
+    /// the `settled` counts.
     #[classmethod]
     #[allow(clippy::too_many_arguments)] // one per array of the result
     fn _from_state(
@@ -437,6 +460,7 @@ impl PyStaticOptimization {
         objective: &Bound<'_, PyAny>,
         iterations: &Bound<'_, PyAny>,
         status: &Bound<'_, PyAny>,
+        settled: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
         let py = status.py();
         // The muscle and link counts are those of the arrays (the result keeps no chain).
@@ -457,6 +481,7 @@ impl PyStaticOptimization {
             iterations: Lazy::given(py, state_other(iterations, "iterations", 'i', &batch)?),
             status: Lazy::given(py, state_other(status, "status", 'U', &batch)?),
             joints: PyTuple::new(py, &joints)?.unbind(),
+            settled: settled_state(settled)?,
             batch,
         })
     }
@@ -465,4 +490,24 @@ impl PyStaticOptimization {
         let joints: Vec<usize> = self.joints.bind(py).extract().unwrap_or_default();
         format!("StaticOptimization(batch_shape={}, joints={})", fmt_shape(&self.batch), fmt_shape(&joints))
     }
+}
+
+/// The `settled` counts of a pickled result: a dict with exactly the names of
+/// `Settled::counts`, each a non-negative int.
+fn settled_state(obj: &Bound<'_, PyAny>) -> PyResult<[usize; 6]> {
+    let names = Settled::default().counts().map(|(n, _)| n);
+    let expected = || format!("a dict of non-negative ints with the keys {}", names.join(", "));
+    let found = || obj.repr().map(|r| r.to_string()).unwrap_or_else(|_| "an object".into());
+    let d = obj.cast::<PyDict>().map_err(|_| invalid_option("settled", &expected(), found()))?;
+    if d.len() != names.len() {
+        return Err(invalid_option("settled", &expected(), found()));
+    }
+    let mut counts = [0; 6];
+    for (c, name) in counts.iter_mut().zip(names) {
+        *c = d
+            .get_item(name)?
+            .and_then(|v| v.extract::<usize>().ok())
+            .ok_or_else(|| invalid_option("settled", &expected(), found()))?;
+    }
+    Ok(counts)
 }

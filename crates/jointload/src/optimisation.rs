@@ -51,7 +51,7 @@
 //! the sample before it, in order, so every sample still starts from its predecessor. The
 //! optimum is unique, so which path settles a sample changes its estimate by rounding only.
 //! Groups start at each chunk's first sample, so the results do not depend on the thread
-//! count. Counted with callgrind on the benchmark's 3-joint × 9-muscle chain with
+//! count. How many samples each path settled is in the result ([`Settled`]). Counted with callgrind on the benchmark's 3-joint × 9-muscle chain with
 //! reserves, a sample took about 6,600 instructions with the first Newton solver, 4,470 with
 //! the one-sample prediction and 2,290 with the four-sample one (inverse dynamics 330, the
 //! moment arms 760, the prediction 700, writing the outputs 240, the samples solved on their
@@ -189,6 +189,8 @@ pub struct StaticOptimization {
     pub iterations: Vec<f64>,
     /// `N` status codes (see [`STATUS`]).
     pub status: Vec<f64>,
+    /// How many of the optimal samples each of the solver's paths settled.
+    pub settled: Settled,
 }
 
 /// Samples per work item (and per batch of inverse dynamics and moment arms inside one).
@@ -366,6 +368,8 @@ pub struct Work {
     events: Vec<(f64, f64)>,
     /// Whether `x` and `d` hold the optimum of the previous sample (its active set).
     known: bool,
+    /// The path that settled the last optimal solve.
+    path: Path,
 }
 
 impl Work {
@@ -606,7 +610,12 @@ pub fn solve_linear(qp: &mut Qp, lambda: &mut [f64], w: &mut Work) -> (Status, u
         if status != Status::Optimal {
             return (status, total);
         }
-        if qp.finish_linear(lambda, w) || qp.gap_closed(lambda, w) {
+        if qp.finish_linear(lambda, w) {
+            w.path = Path::LinearActiveSet;
+            return (Status::Optimal, total);
+        }
+        if qp.gap_closed(lambda, w) {
+            w.path = Path::DualityGap;
             return (Status::Optimal, total);
         }
         w.centre.copy_from_slice(&w.x[..m]);
@@ -796,9 +805,10 @@ fn solve_rows<const J: usize>(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> (Sta
     let (j, v) = (dim::<J>(qp.rows), qp.vars);
     w.size(j, v);
     if qp.quadratic && std::mem::take(&mut w.known) && predict::<J>(qp, lambda, w) {
-        w.known = true;
+        (w.known, w.path) = (true, Path::Prediction);
         return (Status::Optimal, 1);
     }
+    w.path = Path::Newton;
     let start = qp.primal::<J, true>(lambda, w);
     std::mem::swap(&mut w.g, &mut w.gt);
     let status = newton::<J>(qp, lambda, w, start);
@@ -1054,6 +1064,7 @@ fn polish<const J: usize>(qp: &Qp, lambda: &mut [f64], w: &mut Work) -> bool {
     }
     w.x[..v].copy_from_slice(&w.free[..v]);
     lambda[..j].copy_from_slice(&w.step[..j]);
+    w.path = Path::ExactActiveSet;
     true
 }
 
@@ -1325,13 +1336,6 @@ impl LaneWork {
         w.known = true;
     }
 
-    /// The active set of lane `q`'s solution into `state` ([`standing`] of each variable).
-    fn active_set(&mut self, q: usize) {
-        let m = self.colmax.len();
-        self.state.clear();
-        self.state.extend(self.x.iter().zip(&self.d).enumerate().map(|(i, (x, d))| standing(i, m, x.0[q], d.0[q])));
-    }
-
     /// Lane `q`'s variables and scales into `xs` and `ss`.
     fn extract(&mut self, q: usize) {
         for i in 0..self.x.len() {
@@ -1565,6 +1569,7 @@ pub fn static_optimization(chain: &Chain, inputs: &Inputs<'_>, settings: &Settin
         objective: vec![0.0; big_n],
         iterations: vec![0.0; big_n],
         status: vec![0.0; big_n],
+        settled: Settled::default(),
     };
     let out = Buffers::new()
         .with(Output::MuscleForces, &mut r.muscle_forces)
@@ -1574,7 +1579,7 @@ pub fn static_optimization(chain: &Chain, inputs: &Inputs<'_>, settings: &Settin
         .with(Output::Objective, &mut r.objective)
         .with(Output::Iterations, &mut r.iterations)
         .with(Output::Status, &mut r.status);
-    static_optimization_into(chain, inputs, settings, out)?;
+    r.settled = static_optimization_into(chain, inputs, settings, out)?;
     Ok(r)
 }
 
@@ -1587,16 +1592,18 @@ struct Scratch {
     lambda: Vec<f64>,
     warm: Vec<f64>,
     lanes: LaneWork,
+    settled: Settled,
 }
 
 /// [`static_optimization`] into caller-provided buffers (any of the
-/// [`STATIC_OPTIMIZATION`] outputs; those not given are not written).
+/// [`STATIC_OPTIMIZATION`] outputs; those not given are not written). Returns how the
+/// optimal samples were settled.
 pub fn static_optimization_into(
     chain: &Chain,
     inputs: &Inputs<'_>,
     settings: &Settings<'_>,
     out: Buffers<'_>,
-) -> Result<()> {
+) -> Result<Settled> {
     if inputs.muscle_forces.is_some() {
         return Err(Error::UnusedInput {
             argument: "muscle_forces",
@@ -1650,12 +1657,14 @@ pub fn static_optimization_into(
             work: Work::default(),
             lambda: vec![0.0; nj],
             warm: vec![0.0; nj],
+            settled: Settled::default(),
         }
     };
     // p = 2 settles most samples of a trajectory by the previous sample's active set, which
     // is tried on four samples at once.
     let grouped = pr.exponent == 2.0;
     let isa = Isa::detect();
+    let settled = std::sync::Mutex::new(Settled::default());
     crate::par::run(big_n, CHUNK, settings.parallelism, &dims, out, scratch, |sc, a, b, mut o| {
         let mut first = Ok(());
         let mut s0 = a;
@@ -1681,8 +1690,7 @@ pub fn static_optimization_into(
                 }
             }
             // The lane of the last group that holds the previous sample's solution, when it
-            // is not in `sc.work`: the next group reads its active set there, and it is
-            // moved to `sc.work` only before a sample is solved on its own.
+            // is not in `sc.work`; it is moved there before the next group or sample.
             let mut held: Option<usize> = None;
             let mut s = s0;
             while s < s1 {
@@ -1704,13 +1712,16 @@ pub fn static_optimization_into(
                     },
                     n,
                 };
-                match held {
-                    Some(h) => sc.lanes.active_set(h),
-                    None => active_set(&sc.qp, &sc.work, &mut sc.lanes.state),
+                // The group's candidates overwrite the lanes: the previous sample's solution
+                // goes to `sc.work` first, from which a refused first lane starts.
+                if let Some(h) = held.take() {
+                    sc.lanes.restore(h, &mut sc.work, &mut sc.lambda);
                 }
+                active_set(&sc.qp, &sc.work, &mut sc.lanes.state);
                 let accepted = predict_group(isa, &sc.qp, &pr.joints, &group, &mut sc.lanes);
                 if accepted == [true; LANES] {
                     write_group(&pr, &sc.qp, s - a, &sc.lanes, &mut o);
+                    sc.settled.four_sample_prediction += LANES;
                     held = Some(LANES - 1);
                     s += LANES;
                     continue;
@@ -1721,6 +1732,7 @@ pub fn static_optimization_into(
                         let tau = &sc.tau[(l + q) * n..(l + q + 1) * n];
                         let (x, scale) = (&sc.lanes.xs, &sc.lanes.ss);
                         write_sample(&pr, &sc.qp, s + q - a, x, scale, tau, Status::Optimal, 1, &mut o);
+                        sc.settled.four_sample_prediction += 1;
                         held = Some(q);
                     } else {
                         if let Some(h) = held.take() {
@@ -1733,8 +1745,10 @@ pub fn static_optimization_into(
             }
             s0 = s1;
         }
+        settled.lock().unwrap_or_else(|e| e.into_inner()).add(std::mem::take(&mut sc.settled));
         first
-    })
+    })?;
+    Ok(settled.into_inner().unwrap_or_else(|e| e.into_inner()))
 }
 
 /// The sample index of an error found in a window starting at `s0`, in the whole batch.
@@ -1758,7 +1772,7 @@ fn solve_sample(
     out: &mut Buffers<'_>,
 ) {
     let (n, m) = (chain.n_links(), chain.n_muscles());
-    let Scratch { tau, arms, qp, work, lambda, warm, .. } = sc;
+    let Scratch { tau, arms, qp, work, lambda, warm, settled, .. } = sc;
     let (nj, v) = (qp.rows, qp.vars);
     let tau = &tau[l * n..(l + 1) * n];
     let arms = &arms[l * n * m..(l + 1) * n * m];
@@ -1784,7 +1798,9 @@ fn solve_sample(
     let (status, iterations) = if finite {
         warm.copy_from_slice(lambda);
         let (st, it) = if pr.exponent == 1.0 { solve_linear(qp, lambda, work) } else { solve(qp, lambda, work) };
-        if st != Status::Optimal {
+        if st == Status::Optimal {
+            settled.count(work.path);
+        } else {
             work.forget();
             // The next sample starts from the last good multipliers.
             lambda.copy_from_slice(warm);
@@ -1857,4 +1873,71 @@ impl Work {
     pub fn solution(&self) -> &[f64] {
         &self.x
     }
+}
+
+/// How the optimal samples of a batch were settled: the number each of the solver's paths
+/// settled (they sum to the number of optimal samples). Every path ends at the same optimum,
+/// to rounding, and each proves what it returns; they differ in cost (a sample of the
+/// four-sample prediction costs about a third of one solved by Newton's method), so these
+/// counts say why a batch is fast or slow. They do not depend on the thread count.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub struct Settled {
+    /// p = 2: by the active set of the sample before a group of four, tried on the four at
+    /// once (one SIMD lane each).
+    pub four_sample_prediction: usize,
+    /// p = 2: by the previous sample's active set, tried on this sample alone.
+    pub prediction: usize,
+    /// By Newton's method on the dual.
+    pub newton: usize,
+    /// By Newton's method, ended by the exact solution of the active set it reached (an
+    /// ill-conditioned or degenerate one).
+    pub exact_active_set: usize,
+    /// p = 1: by the exact solution of the active set a proximal step reached.
+    pub linear_active_set: usize,
+    /// p = 1: by the closing of the duality gap.
+    pub duality_gap: usize,
+}
+
+impl Settled {
+    /// The counts and their names, in the order of the fields.
+    pub fn counts(&self) -> [(&'static str, usize); 6] {
+        [
+            ("four_sample_prediction", self.four_sample_prediction),
+            ("prediction", self.prediction),
+            ("newton", self.newton),
+            ("exact_active_set", self.exact_active_set),
+            ("linear_active_set", self.linear_active_set),
+            ("duality_gap", self.duality_gap),
+        ]
+    }
+
+    fn add(&mut self, o: Settled) {
+        self.four_sample_prediction += o.four_sample_prediction;
+        self.prediction += o.prediction;
+        self.newton += o.newton;
+        self.exact_active_set += o.exact_active_set;
+        self.linear_active_set += o.linear_active_set;
+        self.duality_gap += o.duality_gap;
+    }
+
+    fn count(&mut self, path: Path) {
+        *match path {
+            Path::Prediction => &mut self.prediction,
+            Path::Newton => &mut self.newton,
+            Path::ExactActiveSet => &mut self.exact_active_set,
+            Path::LinearActiveSet => &mut self.linear_active_set,
+            Path::DualityGap => &mut self.duality_gap,
+        } += 1;
+    }
+}
+
+/// The path that settled a solve of one sample (the four-sample prediction is counted apart).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+enum Path {
+    Prediction,
+    #[default]
+    Newton,
+    ExactActiveSet,
+    LinearActiveSet,
+    DualityGap,
 }
