@@ -319,3 +319,44 @@ def test_results_alive_together_keep_their_own_codes() -> None:
     assert bad_samples(c) == [7] and c.status.shape == (300,) and c.iterations.shape == (300,)
     assert bad_samples(d) == [250] and bad_samples(b) == [5]
     assert (b.iterations[[5]] == 0).all() and (c.iterations > 0).sum() == 299
+
+
+def test_settled_counts_follow_the_documented_schedule() -> None:
+    """One joint, three muscles of positive moment arms, a small positive torque that varies
+    smoothly: every muscle stays free at every sample, so the active set never changes. By the
+    documented schedule each work item of 256 samples starts cold (its first sample is solved
+    by Newton's method, ended or not by the exact solution of its active set), the next samples
+    are predicted four at a time, and the last three of the item, too few for a group, one at a
+    time. 1000 samples are items of 256, 256, 256 and 232: 4 by Newton, 3 x 252 + 228 = 984
+    four at a time, 4 x 3 = 12 one at a time. A NaN sample is counted nowhere."""
+    chain = jl.Chain(
+        links=[jl.Link("l", length=0.3, mass=1.0, com=(0.1, 0.0), inertia=0.01)],
+        muscles=[
+            jl.Muscle(f"m{i}", origin=("base", (0.0, 0.05)), insertion=("l", (0.05, 0.0)), max_force=500.0 + 100 * i)
+            for i in range(3)
+        ],
+        gravity=(0.0, 0.0),
+    )
+    big_n = 1000
+    t = np.linspace(0.0, 1.0, big_n)
+    theta = np.zeros((big_n, 1))
+    thdd = (200.0 + 50.0 * np.sin(2 * np.pi * t))[:, None]  # 2 to 3 N m: a few newtons per muscle
+    arms = np.broadcast_to(np.array([0.03, 0.05, 0.04])[None, None, :], (big_n, 1, 3)).copy()
+    so = chain.static_optimization(theta, np.zeros_like(theta), thdd, moment_arms=arms, threads=1)
+    assert (so.status == "optimal").all()
+    assert ((so.muscle_forces > 0) & (so.muscle_forces < [500.0, 600.0, 700.0])).all()  # all free
+    settled = so.settled
+    assert list(settled) == ["four_sample_prediction", "prediction", "newton", "exact_active_set",
+                             "linear_active_set", "duality_gap"]  # fmt: skip
+    assert settled["four_sample_prediction"] == 984 and settled["prediction"] == 12
+    assert settled["newton"] + settled["exact_active_set"] == 4
+    assert settled["linear_active_set"] == settled["duality_gap"] == 0
+    assert chain.static_optimization(theta, np.zeros_like(theta), thdd, moment_arms=arms, threads=2).settled == settled
+    # Sample 10 NaN: lane 1 of the group 9-12. Each lane is accepted or refused on its own, so
+    # 9, 11 and 12 are still settled four at a time, and 10 is refused, tried alone and counted
+    # nowhere.
+    thdd[10] = np.nan
+    nan = chain.static_optimization(theta, np.zeros_like(theta), thdd, moment_arms=arms, threads=1)
+    assert list(nan.status).count("non_finite_input") == 1
+    assert {**nan.settled, "four_sample_prediction": 984} == settled
+    assert nan.settled["four_sample_prediction"] == 983

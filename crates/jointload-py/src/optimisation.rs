@@ -407,7 +407,8 @@ impl PyStaticOptimization {
     /// solution of an ill-conditioned or degenerate active set), "linear_active_set" and
     /// "duality_gap" (p = 1: by the exact solution of a proximal step's active set, or by
     /// the closing of the duality gap). Every path ends at the same optimum to rounding; they
-    /// differ in cost, and the counts do not depend on the thread count.
+    /// differ in cost. The batch is worked in items of 256 samples, each started cold (its
+    /// first sample by Newton's method), and the counts do not depend on the thread count.
     #[getter]
     fn settled<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);

@@ -1877,9 +1877,10 @@ impl Work {
 
 /// How the optimal samples of a batch were settled: the number each of the solver's paths
 /// settled (they sum to the number of optimal samples). Every path ends at the same optimum,
-/// to rounding, and each proves what it returns; they differ in cost (a sample of the
-/// four-sample prediction costs about a third of one solved by Newton's method), so these
-/// counts say why a batch is fast or slow. They do not depend on the thread count.
+/// to rounding, and each proves what it returns; they differ in cost (see the module docs:
+/// about 2,300 instructions a sample, all stages, settled four at a time, against about
+/// 6,600 with Newton's method alone), so these counts say why a batch is fast or slow. Each
+/// chunk of 256 samples starts cold, and the counts do not depend on the thread count.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 pub struct Settled {
     /// p = 2: by the active set of the sample before a group of four, tried on the four at
