@@ -1289,6 +1289,8 @@ struct LaneWork {
     /// Per variable: x(λ) and its derivative (as [`Qp::primal`] leaves them in `Work`).
     x: Vec<F>,
     d: Vec<F>,
+    /// `lambda`, `x` and `d` of the group before (see [`LaneWork::keep`]).
+    kept: [Vec<F>; 3],
     /// J residuals.
     gt: Vec<F>,
     /// The active set of the sample before the group ([`active_set`]).
@@ -1314,6 +1316,7 @@ impl LaneWork {
             lambda: vec![F::zero(); j],
             x: vec![F::zero(); v],
             d: vec![F::zero(); v],
+            kept: [vec![F::zero(); j], vec![F::zero(); v], vec![F::zero(); v]],
             gt: vec![F::zero(); j],
             state: Vec::with_capacity(v),
             xs: vec![0.0; v],
@@ -1321,19 +1324,48 @@ impl LaneWork {
         }
     }
 
+    /// The solutions of this group kept, before the next group's candidates are written: a
+    /// lane `q` of the kept group is lane `q + LANES` to [`LaneWork::restore`] and
+    /// [`LaneWork::active_set`].
+    fn keep(&mut self) {
+        std::mem::swap(&mut self.kept[0], &mut self.lambda);
+        std::mem::swap(&mut self.kept[1], &mut self.x);
+        std::mem::swap(&mut self.kept[2], &mut self.d);
+    }
+
+    /// λ, x and d of lane `q` (of the kept group from `LANES` on).
+    fn lane(&self, q: usize) -> (&[F], &[F], &[F], usize) {
+        if q < LANES {
+            (&self.lambda, &self.x, &self.d, q)
+        } else {
+            (&self.kept[0], &self.kept[1], &self.kept[2], q - LANES)
+        }
+    }
+
     /// Lane `q`'s solution as the previous sample's optimum of `w` and `lambda`, from which
     /// the next sample starts.
     fn restore(&self, q: usize, w: &mut Work, lambda: &mut [f64]) {
-        let (j, v) = (self.lambda.len(), self.x.len());
+        let (l, x, d, q) = self.lane(q);
+        let (j, v) = (l.len(), x.len());
         w.size(j, v);
         for i in 0..v {
-            w.x[i] = self.x[i].0[q];
-            w.d[i] = self.d[i].0[q];
+            w.x[i] = x[i].0[q];
+            w.d[i] = d[i].0[q];
         }
         for r in 0..j {
-            lambda[r] = self.lambda[r].0[q];
+            lambda[r] = l[r].0[q];
         }
         w.known = true;
+    }
+
+    /// The active set of lane `q`'s solution into `state` ([`standing`] of each variable).
+    fn active_set(&mut self, q: usize) {
+        let m = self.colmax.len();
+        let mut state = std::mem::take(&mut self.state);
+        let (_, x, d, q) = self.lane(q);
+        state.clear();
+        state.extend(x.iter().zip(d).enumerate().map(|(i, (x, d))| standing(i, m, x.0[q], d.0[q])));
+        self.state = state;
     }
 
     /// Lane `q`'s variables and scales into `xs` and `ss`.
@@ -1690,7 +1722,8 @@ pub fn static_optimization_into(
                 }
             }
             // The lane of the last group that holds the previous sample's solution, when it
-            // is not in `sc.work`; it is moved there before the next group or sample.
+            // is not in `sc.work`: the next group reads its active set there, and it is
+            // moved to `sc.work` only before a sample is solved on its own.
             let mut held: Option<usize> = None;
             let mut s = s0;
             while s < s1 {
@@ -1712,12 +1745,16 @@ pub fn static_optimization_into(
                     },
                     n,
                 };
-                // The group's candidates overwrite the lanes: the previous sample's solution
-                // goes to `sc.work` first, from which a refused first lane starts.
-                if let Some(h) = held.take() {
-                    sc.lanes.restore(h, &mut sc.work, &mut sc.lambda);
+                // The last group's solutions are kept: a refused first lane starts from its
+                // held one.
+                sc.lanes.keep();
+                match held.as_mut() {
+                    Some(h) => {
+                        *h += LANES;
+                        sc.lanes.active_set(*h);
+                    }
+                    None => active_set(&sc.qp, &sc.work, &mut sc.lanes.state),
                 }
-                active_set(&sc.qp, &sc.work, &mut sc.lanes.state);
                 let accepted = predict_group(isa, &sc.qp, &pr.joints, &group, &mut sc.lanes);
                 if accepted == [true; LANES] {
                     write_group(&pr, &sc.qp, s - a, &sc.lanes, &mut o);
