@@ -1553,3 +1553,29 @@ fn one_link(muscle: Muscle) -> Chain {
     })
     .unwrap()
 }
+
+/// Every sample starts from the solution of the sample before it, whichever path settled that one (the
+/// four-sample prediction included, whose solutions are held in its lanes): so each sample of the swing
+/// takes the iterations it takes when solved right after its predecessor alone, in a batch of the two
+/// (there the predecessor is solved cold, to the same optimum). Samples settled in one iteration by a
+/// prediction agree either way; the test is about those the Newton loop solves, from the predecessor's
+/// multipliers.
+#[test]
+fn every_sample_starts_from_its_predecessor() {
+    let chain = swing();
+    let big_n = 3000;
+    let (th, thd, thdd) = swing_motion(big_n);
+    let reserves = [30.0, 30.0];
+    let settings = Settings { reserves: Some(&reserves), parallelism: seq(), ..Default::default() };
+    let whole = static_optimization(&chain, &Inputs::new(&th, &thd, &thdd), &settings).unwrap();
+    let mut newton = 0;
+    for s in (1..big_n).filter(|s| s % 256 != 0) {
+        let (a, b) = (2 * (s - 1), 2 * (s + 1));
+        let pair = static_optimization(&chain, &Inputs::new(&th[a..b], &thd[a..b], &thdd[a..b]), &settings).unwrap();
+        assert_eq!(pair.status[1], whole.status[s], "sample {s}");
+        assert_eq!(pair.iterations[1], whole.iterations[s], "sample {s}: iterations");
+        newton += usize::from(whole.iterations[s] > 1.0);
+    }
+    // Enough samples solved by the Newton loop for the warm start to matter.
+    assert!(newton >= 10, "{newton} samples took more than one iteration");
+}
