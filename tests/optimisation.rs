@@ -9,8 +9,8 @@
 
 use jointload::dynamics::moment_arms;
 use jointload::optimisation::{
-    solve, solve_linear, static_optimization, MaxForces, Qp, Settings, Settled, Status, Work, MAX_ITERATIONS,
-    PROXIMAL_STEPS, STATUS,
+    exact_line_step, solve, solve_linear, static_optimization, MaxForces, Qp, Settings, Settled, Status, Work,
+    MAX_ITERATIONS, PROXIMAL_STEPS, STATUS,
 };
 use jointload::{Chain, ChainSpec, Error, Inputs, Link, Muscle, Parallelism};
 use jointload_suite::{arb_case, Case, Stream};
@@ -1578,4 +1578,121 @@ fn every_sample_starts_from_its_predecessor() {
     }
     // Enough samples solved by the Newton loop for the warm start to matter.
     assert!(newton >= 10, "{newton} samples took more than one iteration");
+}
+
+/// The exact line step of the Newton loop for quadratic terms: along λ + t·step the dual's derivative
+/// q'(t) = stepᵀ(b − A x(t)), x_i(t) the clipped minimiser of each term, is piecewise linear and decreasing;
+/// the step is its zero (the dual's maximum along the line), or 0 when q'(0) ≤ 0. Against bisection on the
+/// sign of q'(t), evaluated from its definition, on 3,000 random problems of 1 to 4 joints and 1 to 6
+/// muscles, with and without reserves (without them q' can stay positive: the step is then unbounded), and
+/// with proximal centres (p = 1's subproblems) in some. Bisection brackets the zero to a few ulps: the two
+/// must agree to 1e-9 of t.
+#[test]
+fn the_exact_line_step_is_the_dual_maximum_along_the_step() {
+    let mut rng = Stream::new(20261225_2);
+    let (mut interior, mut beyond, mut unbounded, mut none) = (0, 0, 0, 0);
+    for _ in 0..3000 {
+        let j = 1 + rng.below(4);
+        let m = 1 + rng.below(6);
+        let reserves = rng.unit() < 0.5;
+        let prox = rng.unit() < 0.3;
+        let v = m + if reserves { j } else { 0 };
+        let mut at = vec![0.0; j * v];
+        for i in 0..m {
+            for r in 0..j {
+                at[i * j + r] = if rng.unit() < 0.2 { 0.0 } else { 0.1 * (rng.unit() - 0.4) };
+            }
+        }
+        for k in 0..v - m {
+            at[(m + k) * j + k] = 1.0;
+        }
+        let b: Vec<f64> = (0..j).map(|_| 100.0 * (rng.unit() - 0.5)).collect();
+        let fmax: Vec<f64> = (0..m).map(|_| 10f64.powf(2.0 + 1.5 * rng.unit())).collect();
+        let rho: Vec<f64> = (0..v - m).map(|_| 1.0 + 30.0 * rng.unit()).collect();
+        let weight: Vec<f64> = (0..v).map(|i| if i < m { 0.5 + 1.5 * rng.unit() } else { 1.0 }).collect();
+        let offset: Vec<f64> =
+            (0..v).map(|i| if prox && i < m { fmax[i] * (1.2 * rng.unit() - 0.1) } else { 0.0 }).collect();
+        let mut qp = Qp {
+            rows: j,
+            vars: v,
+            muscles: m,
+            at,
+            b,
+            weight,
+            scale: fmax.iter().chain(&rho).copied().collect(),
+            exponent: 2.0,
+            quadratic: true,
+            offset,
+            prox,
+            curv: vec![],
+            colmax: vec![],
+        };
+        qp.curvatures();
+        qp.column_sizes();
+        let lambda: Vec<f64> = (0..j).map(|_| 0.5 * (rng.unit() - 0.5)).collect();
+        let step: Vec<f64> = (0..j).map(|_| rng.unit() - 0.5).collect();
+        // q'(t) from its definition.
+        let slope = |t: f64| {
+            let mut d: f64 = (0..j).map(|r| step[r] * qp.b[r]).sum();
+            for i in 0..v {
+                let col = &qp.at[i * j..(i + 1) * j];
+                let s: f64 = (0..j).map(|r| col[r] * (lambda[r] + t * step[r])).sum();
+                let sigma: f64 = (0..j).map(|r| col[r] * step[r]).sum();
+                let y = qp.offset[i] + qp.curv[i] * s;
+                let x = if i < m { y.clamp(0.0, qp.scale[i]) } else { y };
+                d -= sigma * x;
+            }
+            d
+        };
+        let got = exact_line_step(&qp, &lambda, &step);
+        if slope(0.0) <= 0.0 {
+            assert_eq!(got, 0.0, "no ascent along the step");
+            none += 1;
+            continue;
+        }
+        let mut hi = 1e-6;
+        while slope(hi) > 0.0 && hi < 1e300 {
+            hi *= 2.0;
+        }
+        if slope(hi) > 0.0 {
+            // ∞, or a step far beyond the last breakpoint when the slope's rate, zero past it,
+            // is left at rounding size (the line search takes steps below 1 only).
+            assert!(got > 1e6, "the dual grows without bound along the step: got {got}");
+            unbounded += 1;
+            continue;
+        }
+        let mut lo = 0.0;
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if slope(mid) > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let want = 0.5 * (lo + hi);
+        assert!((got - want).abs() <= 1e-9 * want, "step {got} vs {want} (slope there {})", slope(got));
+        // Where the maximum lies: before or past the last breakpoint (every clipped variable settled).
+        let settled = (0..m).all(|i| {
+            let col = &qp.at[i * j..(i + 1) * j];
+            let sigma: f64 = (0..j).map(|r| col[r] * step[r]).sum();
+            let s: f64 = (0..j).map(|r| col[r] * (lambda[r] + want * step[r])).sum();
+            let y = qp.offset[i] + qp.curv[i] * s;
+            let dy = qp.curv[i] * sigma;
+            dy == 0.0 || (y >= qp.scale[i] && dy > 0.0) || (y <= 0.0 && dy < 0.0)
+        });
+        if settled {
+            beyond += 1;
+        } else {
+            interior += 1;
+        }
+    }
+    // Each case is reached often.
+    assert!(
+        interior >= 300 && beyond >= 100 && unbounded >= 30 && none >= 300,
+        "{interior} {beyond} {unbounded} {none}"
+    );
 }

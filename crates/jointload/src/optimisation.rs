@@ -1979,3 +1979,16 @@ enum Path {
     LinearActiveSet,
     DualityGap,
 }
+
+/// The exact step of the Newton loop's line search for quadratic terms: the t ≥ 0 that
+/// maximises the dual along `lambda` + t · `step`: 0 if it does not ascend; if it ascends
+/// without bound, ∞ or a step far past the last breakpoint (the slope's rate, zero there, can
+/// be left at rounding size), which the line search, taking steps below 1 only, treats alike.
+/// Exposed for the tests, which check it against bisection; not part of the API.
+#[doc(hidden)]
+pub fn exact_line_step(qp: &Qp, lambda: &[f64], step: &[f64]) -> f64 {
+    let mut w = Work::default();
+    w.size(qp.rows, qp.vars);
+    w.step[..qp.rows].copy_from_slice(&step[..qp.rows]);
+    exact_step::<0>(qp, lambda, &mut w)
+}
