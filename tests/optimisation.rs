@@ -1589,7 +1589,7 @@ fn every_sample_starts_from_its_predecessor() {
 /// must agree to 1e-9 of t.
 #[test]
 fn the_exact_line_step_is_the_dual_maximum_along_the_step() {
-    let mut rng = Stream::new(20261225_2);
+    let mut rng = Stream::new(202612252);
     let (mut interior, mut beyond, mut unbounded, mut none) = (0, 0, 0, 0);
     for _ in 0..3000 {
         let j = 1 + rng.below(4);
