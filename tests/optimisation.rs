@@ -9,8 +9,8 @@
 
 use jointload::dynamics::moment_arms;
 use jointload::optimisation::{
-    exact_line_step, solve, solve_linear, static_optimization, MaxForces, Qp, Settings, Settled, Status, Work,
-    MAX_ITERATIONS, PROXIMAL_STEPS, STATUS,
+    exact_active_set, exact_line_step, solve, solve_linear, static_optimization, MaxForces, Qp, Settings, Settled,
+    Status, Work, MAX_ITERATIONS, PROXIMAL_STEPS, STATUS,
 };
 use jointload::{Chain, ChainSpec, Error, Inputs, Link, Muscle, Parallelism};
 use jointload_suite::{arb_case, Case, Stream};
@@ -1299,6 +1299,8 @@ struct Constructed {
     /// A C Aᵀ of condition ≤ 1e6: the optimum then moves with the torques by at most that
     /// factor, and its multipliers are bounded (the solver must find it).
     well_posed: bool,
+    /// Per muscle: made degenerate (at a bound with a zero bound multiplier).
+    degenerate: Vec<bool>,
 }
 
 /// The multipliers λ* are drawn first; each variable is then the minimiser of its term of
@@ -1336,9 +1338,11 @@ fn constructed(rng: &mut Stream) -> Constructed {
     }
     let lambda: Vec<f64> = (0..j).map(|_| rng.range(-1.0, 1.0) * 10f64.powf(rng.range(-3.0, 0.0))).collect();
     let s_of = |at: &[f64], i: usize| (0..j).map(|r| at[i * j + r] * lambda[r]).sum::<f64>();
+    let mut degenerate = vec![false; m];
     for i in 0..m {
         let u = rng.unit();
         let s = s_of(&at, i);
+        degenerate[i] = (u < 0.25 && s > 0.0) || (u < 0.4 && j > 1);
         if u < 0.25 && s > 0.0 {
             f[i] = 2.0 * weight[i] / s;
         } else if u < 0.4 && j > 1 {
@@ -1389,7 +1393,7 @@ fn constructed(rng: &mut Stream) -> Constructed {
     }
     let eig = k.symmetric_eigenvalues();
     let well_posed = eig.min() > 0.0 && eig.max() <= 1e6 * eig.min();
-    Constructed { qp, x, well_posed }
+    Constructed { qp, x, well_posed, degenerate }
 }
 
 /// The constructed problems solved cold (λ = 0) and warm (from the previous problem's
@@ -1695,4 +1699,160 @@ fn the_exact_line_step_is_the_dual_maximum_along_the_step() {
         interior >= 300 && beyond >= 100 && unbounded >= 30 && none >= 300,
         "{interior} {beyond} {unbounded} {none}"
     );
+}
+
+/// The exact solution of an active set (what the Newton loop's `polish` computes) on the constructed
+/// problems, whose optimum x* is unique:
+///
+/// - given x* itself (its variables at a bound stay there), it must be found, to 1e-8 of each F_max;
+/// - given x* with its degenerate muscles (at a bound with a zero multiplier) moved inside their bounds,
+///   the solution lands on the bound to rounding: the muscle is fixed there and the set solved again,
+///   and x* must be found the same;
+/// - given any other active set (each muscle at 0, free or at F_max at random), the answer, if any, meets
+///   the KKT conditions it checks, which only x* does: it must be x* (to the same tolerance).
+#[test]
+fn the_exact_solution_of_an_active_set_is_the_optimum_or_refused() {
+    let mut rng = Stream::new(202612253);
+    let (mut optimal, mut degenerate, mut refused, mut found) = (0, 0, 0, 0);
+    for case in 0..3000 {
+        let c = constructed(&mut rng);
+        if !c.well_posed {
+            continue;
+        }
+        let qp = &c.qp;
+        let m = qp.muscles;
+        let near = |x: &[f64], at: &str| {
+            for i in 0..m {
+                let f = qp.scale[i];
+                assert!(
+                    (x[i] - c.x[i]).abs() <= 1e-8 * f,
+                    "case {case} ({at}): muscle {i}: {} against {}",
+                    x[i],
+                    c.x[i]
+                );
+            }
+        };
+        // The optimal set must be found where its solution computed with nalgebra meets the
+        // equalities to 1e-13 of their terms (the exact solution is checked against 1e-12: an
+        // ill-conditioned set, which leaves more, may be refused).
+        let none = vec![false; m];
+        match exact_active_set(qp, &c.x) {
+            Some((x, _)) => {
+                near(&x, "the optimal set");
+                optimal += 1;
+            }
+            None => assert!(!clean_solution(qp, &c.x, &none), "case {case}: the optimal set refused"),
+        }
+        // A degenerate muscle (at a bound, the unclipped minimiser there too) moved inside.
+        // It must be found where the freed set's solution (nalgebra's) is as above and lands
+        // on that bound to 1e-10 of F_max, well within the 1e-9 by which it is fixed there: an
+        // ill-conditioned freed set (nearly parallel columns at large curvatures) may land
+        // beyond, and then be refused.
+        let inside = |freed: &[bool]| -> Vec<f64> {
+            (0..qp.vars)
+                .map(|i| match freed.get(i) {
+                    Some(true) if c.x[i] == 0.0 => 1e-3 * qp.scale[i],
+                    Some(true) => (1.0 - 1e-3) * qp.scale[i],
+                    _ => c.x[i],
+                })
+                .collect()
+        };
+        if let Some(first) = c.degenerate.iter().position(|&d| d) {
+            let freed: Vec<bool> = (0..m).map(|i| i == first).collect();
+            let found = exact_active_set(qp, &inside(&freed));
+            if clean_solution(qp, &c.x, &freed) {
+                degenerate += 1;
+                let (x, _) = found.unwrap_or_else(|| panic!("case {case}: a degenerate muscle freed: refused"));
+                near(&x, "a degenerate muscle freed");
+            } else if let Some((x, _)) = found {
+                near(&x, "a degenerate muscle freed, ill-conditioned");
+            }
+            // All of them freed: each round fixes those that land beyond a bound, and a set that
+            // needs more than three rounds is refused; an answer must still be the optimum.
+            if let Some((x, _)) = exact_active_set(qp, &inside(&c.degenerate)) {
+                near(&x, "every degenerate muscle freed");
+            }
+        }
+        // A random active set.
+        let mut other = c.x.clone();
+        for i in 0..m {
+            let f = qp.scale[i];
+            other[i] = [0.0, 0.5 * f, f][rng.below(3)];
+        }
+        match exact_active_set(qp, &other) {
+            Some((x, _)) => {
+                near(&x, "a random set");
+                found += 1;
+            }
+            None => refused += 1,
+        }
+    }
+    // Most optimal sets are found; a random set is mostly refused, and found where it is the
+    // optimal one (or becomes it in the rounds).
+    assert!(
+        optimal > 1000 && degenerate > 300 && refused > 1000 && found > 20,
+        "{optimal} {degenerate} {refused} {found}"
+    );
+}
+
+/// Whether the equality-constrained optimum with the muscles strictly inside their bounds at `x` and
+/// those marked `freed` free (the others fixed at their bound at `x`, the reserves free), solved with
+/// nalgebra, meets the equalities to 1e-13 of their largest term, puts every freed muscle on its
+/// bound at `x` to 1e-10 of F_max, and meets the other KKT conditions the exact solution is checked
+/// against (to 1e-9 of F_max) with a margin: each other free muscle within its bounds, and each fixed
+/// one's unclipped minimiser (curv · (Aᵀλ)) beyond its bound to 1e-10 of F_max; and whether every muscle's
+/// minimiser is insensitive to the rounding of λ at the set's condition: curv_i ‖a_i‖ ‖λ‖ κ(K) · 1e-15
+/// (ten times the unit roundoff) under 1e-10 of F_max (a large F_max, whose curvature is its square,
+/// on an ill-conditioned set moves its minimiser by more than the 1e-9 to which the exact solution's
+/// signs are checked).
+fn clean_solution(qp: &Qp, x: &[f64], freed: &[bool]) -> bool {
+    let (j, v, m) = (qp.rows, qp.vars, qp.muscles);
+    let free: Vec<usize> = (0..v).filter(|&i| i >= m || freed[i] || (x[i] > 0.0 && x[i] < qp.scale[i])).collect();
+    let mut rhs = DVector::from_column_slice(&qp.b);
+    for i in (0..m).filter(|i| !free.contains(i)) {
+        for r in 0..j {
+            rhs[r] -= qp.at[i * j + r] * x[i];
+        }
+    }
+    let mut k = DMatrix::<f64>::zeros(j, j);
+    for &i in &free {
+        let col = DVector::from_column_slice(&qp.at[i * j..(i + 1) * j]);
+        k += qp.curv[i] * &col * col.transpose();
+    }
+    let eig = k.clone().symmetric_eigenvalues();
+    let Some(lambda) = k.cholesky().map(|c| c.solve(&rhs)) else { return false };
+    let kappa = eig.max() / eig.min();
+    let sensitive = (0..m).any(|i| {
+        let a = (0..j).map(|r| qp.at[i * j + r].powi(2)).sum::<f64>().sqrt();
+        qp.curv[i] * a * lambda.norm() * kappa * 1e-15 > 1e-10 * qp.scale[i]
+    });
+    if sensitive {
+        return false;
+    }
+    let y: Vec<f64> = (0..v).map(|i| qp.curv[i] * (0..j).map(|r| qp.at[i * j + r] * lambda[r]).sum::<f64>()).collect();
+    let sol: Vec<f64> = (0..v).map(|i| if free.contains(&i) { y[i] } else { x[i] }).collect();
+    let tol = 1e-10;
+    let kkt = (0..m).all(|i| {
+        let f = qp.scale[i];
+        if freed[i] {
+            (sol[i] - x[i]).abs() <= tol * f
+        } else if free.contains(&i) {
+            // Within its bounds, or the exact solution fixes it at the bound it crossed and
+            // solves the set again (the case above), which at large curvatures moves the rest.
+            sol[i] >= 0.0 && sol[i] <= f
+        } else if x[i] == 0.0 {
+            y[i] <= tol * f
+        } else {
+            y[i] >= f * (1.0 - tol)
+        }
+    });
+    let mut size = qp.b.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    let mut res = qp.b.clone();
+    for i in 0..v {
+        for r in 0..j {
+            res[r] -= qp.at[i * j + r] * sol[i];
+        }
+        size = size.max(sol[i].abs() * qp.colmax[i]);
+    }
+    kkt && res.iter().all(|g| g.abs() <= 1e-13 * size)
 }

@@ -1992,3 +1992,16 @@ pub fn exact_line_step(qp: &Qp, lambda: &[f64], step: &[f64]) -> f64 {
     w.step[..qp.rows].copy_from_slice(&step[..qp.rows]);
     exact_step::<0>(qp, lambda, &mut w)
 }
+
+/// The exact solution of the active set of `x` (each variable at a bound stays there, the
+/// others solve the equalities), as the Newton loop's `polish` finds it: its forces and
+/// multipliers when they meet the KKT conditions, else None. Exposed for the tests; not part
+/// of the API.
+#[doc(hidden)]
+pub fn exact_active_set(qp: &Qp, x: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
+    let mut w = Work::default();
+    w.size(qp.rows, qp.vars);
+    w.x[..qp.vars].copy_from_slice(&x[..qp.vars]);
+    let mut lambda = vec![0.0; qp.rows];
+    polish::<0>(qp, &mut lambda, &mut w).then(|| (w.x[..qp.vars].to_vec(), lambda))
+}
