@@ -527,7 +527,11 @@ fn trajectory_through_changing_active_sets_is_optimal_everywhere() {
     }
     // Weights other than 1 (the objective's terms w (F / F_max)², written four samples at a
     // time where the prediction settles them).
-    optimal_along(&chain, (&th, &thd, &thdd), None, &model_max, Some(&[1.5, 0.7, 1.0, 2.0, 0.5]), 1.0);
+    // With bounds per sample too: the four-sample prediction then sets each lane's curvatures
+    // F_max² / (2 w) itself.
+    for per_sample in [None, Some(&scaled[..])] {
+        optimal_along(&chain, (&th, &thd, &thdd), per_sample, &model_max, Some(&[1.5, 0.7, 1.0, 2.0, 0.5]), 1.0);
+    }
 }
 
 /// The same trajectory slowed down a hundred-millionfold in its accelerations (ten-thousandfold in its
