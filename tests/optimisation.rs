@@ -1593,7 +1593,7 @@ fn every_sample_starts_from_its_predecessor() {
 /// the step is its zero (the dual's maximum along the line), or 0 when q'(0) ≤ 0. Against bisection on the
 /// sign of q'(t), evaluated from its definition, on 3,000 random problems of 1 to 4 joints and 1 to 6
 /// muscles, with and without reserves (without them q' can stay positive: the step is then unbounded), and
-/// with proximal centres (p = 1's subproblems) in some. Bisection brackets the zero to a few ulps: the two
+/// with proximal centres (p = 1's subproblems) in some, from random multipliers or from zero. Bisection brackets the zero to a few ulps: the two
 /// must agree to 1e-9 of t.
 #[test]
 fn the_exact_line_step_is_the_dual_maximum_along_the_step() {
@@ -1637,7 +1637,10 @@ fn the_exact_line_step_is_the_dual_maximum_along_the_step() {
         };
         qp.curvatures();
         qp.column_sizes();
-        let lambda: Vec<f64> = (0..j).map(|_| 0.5 * (rng.unit() - 0.5)).collect();
+        // λ = 0 in a fifth of the problems: the cold start, where every muscle without a proximal
+        // centre sits exactly at its kink (y = 0), entering or not as the step moves it.
+        let cold = rng.unit() < 0.2;
+        let lambda: Vec<f64> = (0..j).map(|_| if cold { 0.0 } else { 0.5 * (rng.unit() - 0.5) }).collect();
         let step: Vec<f64> = (0..j).map(|_| rng.unit() - 0.5).collect();
         // q'(t) from its definition.
         let slope = |t: f64| {
