@@ -9,8 +9,8 @@
 
 use jointload::dynamics::moment_arms;
 use jointload::optimisation::{
-    exact_active_set, exact_line_step, solve, solve_linear, static_optimization, MaxForces, Qp, Settings, Settled,
-    Status, Work, MAX_ITERATIONS, PROXIMAL_STEPS, STATUS,
+    exact_active_set, exact_line_step, linear_active_set, linear_gap_closed, solve, solve_linear, static_optimization,
+    MaxForces, Qp, Settings, Settled, Status, Work, MAX_ITERATIONS, PROXIMAL_STEPS, STATUS,
 };
 use jointload::{Chain, ChainSpec, Error, Inputs, Link, Muscle, Parallelism};
 use jointload_suite::{arb_case, Case, Stream};
@@ -1862,4 +1862,315 @@ fn clean_solution(qp: &Qp, x: &[f64], freed: &[bool]) -> bool {
         size = size.max(sol[i].abs() * qp.colmax[i]);
     }
     kkt && res.iter().all(|g| g.abs() <= 1e-13 * size)
+}
+
+/// A p = 1 problem whose optimum is known by construction, with that optimum.
+struct ConstructedLinear {
+    qp: Qp,
+    x: Vec<f64>,
+    lambda: Vec<f64>,
+    /// Per muscle: free at the optimum (strictly inside its bounds).
+    free: Vec<bool>,
+    /// Whether the optimal set's system (the free muscles' stationarity and the equalities)
+    /// is nonsingular with condition ≤ 1e6, so that its exact solution is accurate to
+    /// rounding: the finish must then prove the optimum.
+    well_posed: bool,
+}
+
+/// The multipliers λ* are drawn first; each muscle's moment arms are then made to give it
+/// (Aᵀλ*)_m = c_m (1 − μ) at 0, c_m (1 + μ) at F_max, or exactly c_m when free, with
+/// c_m = w_m / F_max,m its cost per unit of force and μ between 1e-6 and 0.5; the free ones
+/// (as many as the rows, or with reserves any number up to it) get forces anywhere inside
+/// their bounds, down to 1e-12 of F_max from either; a reserve k gets r_k = ρ_k² λ*_k / 2; and
+/// the torques are b = A x. The KKT conditions of the linear programme hold at (x, λ*): x
+/// minimises the Lagrangian Σ c_m F_m + Σ (r_k / ρ_k)² − λ*ᵀ(A x − b) over the bounds (a
+/// muscle's term (c_m − s_m) F_m is smallest at 0 when s_m < c_m, at F_max when s_m > c_m,
+/// and the same anywhere when s_m = c_m; a reserve's at 2 r_k / ρ_k² = λ*_k) and meets the
+/// equalities. It is the only optimum: every optimum meets the KKT conditions with λ*, which
+/// fix the bound muscles and the reserves, and the free muscles' columns, independent, then
+/// fix the rest. λ* is the only multiplier where the free columns and the reserves span the
+/// rows.
+fn constructed_linear(rng: &mut Stream) -> ConstructedLinear {
+    let j = 1 + rng.below(3);
+    let m = j + 1 + rng.below(5);
+    let reserves = rng.unit() < 0.4;
+    let nf = if reserves || rng.unit() < 0.15 { rng.below(j + 1) } else { j };
+    let mut at: Vec<f64> = (0..j * m).map(|_| rng.range(-0.06, 0.06)).collect();
+    let f: Vec<f64> = (0..m).map(|_| 10f64.powf(rng.range(2.0, 3.5))).collect();
+    let weight: Vec<f64> = (0..m).map(|_| if rng.unit() < 0.5 { 1.0 } else { rng.range(0.5, 2.0) }).collect();
+    let lambda: Vec<f64> = loop {
+        let l: Vec<f64> = (0..j).map(|_| rng.range(-0.1, 0.1)).collect();
+        if l.iter().map(|x| x * x).sum::<f64>().sqrt() > 0.01 {
+            break l;
+        }
+    };
+    let ll: f64 = lambda.iter().map(|x| x * x).sum();
+    let mut free = vec![false; m];
+    let mut x = vec![0.0; m];
+    for i in 0..m {
+        let c = weight[i] / f[i];
+        let mu = 10f64.powf(rng.range(-6.0, -0.3));
+        let target = if i < nf {
+            free[i] = true;
+            let u = rng.unit();
+            x[i] = f[i]
+                * if u < 0.15 {
+                    10f64.powf(-rng.range(1.0, 12.0))
+                } else if u < 0.3 {
+                    1.0 - 10f64.powf(-rng.range(1.0, 12.0))
+                } else {
+                    rng.range(0.05, 0.95)
+                };
+            c
+        } else if rng.unit() < 0.5 {
+            c * (1.0 - mu)
+        } else {
+            x[i] = f[i];
+            c * (1.0 + mu)
+        };
+        let s: f64 = (0..j).map(|r| at[i * j + r] * lambda[r]).sum();
+        for r in 0..j {
+            at[i * j + r] += (target - s) / ll * lambda[r];
+        }
+    }
+    let mut scale = f.clone();
+    let mut weights = weight.clone();
+    if reserves {
+        for k in 0..j {
+            let rho = 10f64.powf(rng.range(0.0, 2.0));
+            at.extend((0..j).map(|r| if r == k { 1.0 } else { 0.0 }));
+            x.push(rho * rho * lambda[k] / 2.0);
+            scale.push(rho);
+            weights.push(1.0);
+        }
+    }
+    let v = x.len();
+    let b: Vec<f64> = (0..j).map(|r| (0..v).map(|i| at[i * j + r] * x[i]).sum()).collect();
+    // The optimal set's system, as the finish solves it: [A_F D; 0 A_Fᵀ] (F_F, λ) =
+    // (b − A_U F_U, c_F), D = diag(ρ² / 2) of the reserves.
+    let mut sys = DMatrix::<f64>::zeros(j + nf, nf + j);
+    for c in 0..nf {
+        for r in 0..j {
+            sys[(r, c)] = at[c * j + r];
+            sys[(j + c, nf + r)] = at[c * j + r];
+        }
+    }
+    for k in m..v {
+        sys[(k - m, nf + k - m)] = 0.5 * scale[k] * scale[k];
+    }
+    let sv = sys.singular_values();
+    let well_posed = sv.min() > 0.0 && sv.max() <= 1e6 * sv.min();
+    let mut qp = Qp {
+        rows: j,
+        vars: v,
+        muscles: m,
+        at,
+        b,
+        weight: weights,
+        scale,
+        exponent: 1.0,
+        quadratic: true,
+        offset: vec![0.0; v],
+        prox: true,
+        curv: vec![],
+        colmax: vec![],
+    };
+    qp.curvatures();
+    qp.column_sizes();
+    ConstructedLinear { qp, x, lambda, free, well_posed }
+}
+
+/// The finish of p = 1 (the exact solution of the active set a proximal step reached, kept
+/// when it meets the linear programme's KKT conditions) on the constructed problems, whose
+/// optimum is unique: the optimal set, reached with any forces strictly inside the free
+/// muscles' bounds, must give the optimum (and λ*, where it is the only multiplier) when its
+/// system is well posed; any other set (a free muscle put at a bound, a bound muscle freed,
+/// a random set) is refused or gives the optimum, the only point meeting them. Where the
+/// optimal face is not a single point in λ (fewer free muscles than rows and no reserves) the
+/// system is singular and the set is left to the duality gap.
+#[test]
+fn the_linear_finish_proves_the_optimum_or_refuses() {
+    let mut rng = Stream::new(202612254);
+    let (mut optimal, mut singular, mut refused, mut found) = (0, 0, 0, 0);
+    for case in 0..3000 {
+        let c = constructed_linear(&mut rng);
+        let qp = &c.qp;
+        let (j, v, m) = (qp.rows, qp.vars, qp.muscles);
+        // A found point must be the optimum. Where a free muscle is within 1e-8 of F_max of a
+        // bound, a set that puts it there is met to the finish's tolerances (1e-9 of F_max at
+        // a bound, 1e-9 of c_m in a multiplier's sign), which the set's condition magnifies;
+        // and where the optimal set is not well posed, its solution is only as accurate as
+        // its condition allows. There the point must meet the bounds and the equalities and
+        // cost no more than the optimum's plus what those tolerances allow: it is optimal for
+        // costs within 1e-9 of c, so within 2e-9 Σ c_m F_max,m = 2e-9 Σ w_m of the optimum.
+        let clear = (0..m).all(|i| !c.free[i] || (c.x[i] > 1e-8 * qp.scale[i] && c.x[i] < (1.0 - 1e-8) * qp.scale[i]));
+        let best: f64 = (0..v).map(|i| qp.cost(i, c.x[i])).sum();
+        let slack = 4e-9 * qp.weight[..m].iter().sum::<f64>() + 1e-12 * best;
+        let check = |x: &[f64], at: &str, exact: bool| {
+            if exact {
+                for i in 0..v {
+                    let f = if i < m { qp.scale[i] } else { c.x[i].abs().max(1e-3) };
+                    assert!(
+                        (x[i] - c.x[i]).abs() <= 1e-9 * f,
+                        "case {case} ({at}): variable {i}: {} against {}",
+                        x[i],
+                        c.x[i]
+                    );
+                }
+                return;
+            }
+            let mut size = qp.b.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            for i in 0..v {
+                assert!(i >= m || (x[i] >= 0.0 && x[i] <= qp.scale[i]), "case {case} ({at}): muscle {i} at {}", x[i]);
+                size = size.max(x[i].abs() * qp.colmax[i]);
+            }
+            for r in 0..j {
+                let res = qp.b[r] - (0..v).map(|i| qp.at[i * j + r] * x[i]).sum::<f64>();
+                assert!(res.abs() <= 2e-12 * size, "case {case} ({at}): row {r} misses by {res}");
+            }
+            let cost: f64 = (0..v).map(|i| qp.cost(i, x[i])).sum();
+            assert!(cost <= best + slack, "case {case} ({at}): cost {cost} against the optimum's {best}");
+        };
+        let near = |x: &[f64], at: &str| check(x, at, c.well_posed && clear);
+        let nf = c.free.iter().filter(|&&f| f).count();
+        let spans = nf == j || v > m;
+        // The optimal set, reached with other forces inside the free muscles' bounds (the
+        // proximal step's are not the optimum's).
+        let mut reached = c.x.clone();
+        for i in 0..m {
+            if c.free[i] && rng.unit() < 0.5 {
+                reached[i] = qp.scale[i] * rng.range(0.01, 0.99);
+            }
+        }
+        for k in m..v {
+            reached[k] *= rng.range(0.5, 1.5);
+        }
+        match linear_active_set(qp, &reached) {
+            Some((x, lambda)) => {
+                check(&x, "the optimal set", c.well_posed);
+                if spans && c.well_posed {
+                    let lmax = c.lambda.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+                    for r in 0..j {
+                        assert!(
+                            (lambda[r] - c.lambda[r]).abs() <= 1e-9 * lmax,
+                            "case {case}: λ {lambda:?} against {:?}",
+                            c.lambda
+                        );
+                    }
+                }
+                optimal += 1;
+            }
+            None if !spans => singular += 1,
+            None => assert!(!c.well_posed, "case {case}: the optimal set refused"),
+        }
+        // A free muscle put at a bound.
+        if let Some(i) = (0..m).filter(|&i| c.free[i]).nth(rng.below(nf.max(1))) {
+            let mut other = reached.clone();
+            other[i] = if rng.unit() < 0.5 { 0.0 } else { qp.scale[i] };
+            if let Some((x, _)) = linear_active_set(qp, &other) {
+                near(&x, "a free muscle at a bound");
+            }
+        }
+        // A bound muscle freed.
+        if let Some(i) = (0..m).filter(|&i| !c.free[i]).nth(rng.below(m - nf)) {
+            let mut other = reached.clone();
+            other[i] = 0.5 * qp.scale[i];
+            if let Some((x, _)) = linear_active_set(qp, &other) {
+                near(&x, "a bound muscle freed");
+            }
+        }
+        // A random set.
+        let mut other = reached.clone();
+        for i in 0..m {
+            other[i] = [0.0, 0.5, 1.0][rng.below(3)] * qp.scale[i];
+        }
+        match linear_active_set(qp, &other) {
+            Some((x, _)) => {
+                near(&x, "a random set");
+                found += 1;
+            }
+            None => refused += 1,
+        }
+    }
+    assert!(optimal > 2000 && singular > 50 && refused > 2000 && found > 20, "{optimal} {singular} {refused} {found}");
+}
+
+/// The duality gap test of p = 1 on the constructed problems, at the optimum and off it: at
+/// multipliers moved from λ* (by 1e-15 to 1e-3 of their size) and at forces moved from the
+/// optimum within the bounds (by 1e-16 to 1e-8 of F_max), against the gap computed here from
+/// the linear programme's dual. The dual function is the Lagrangian's minimum over the
+/// bounds, g(λ) = λᵀb + Σ_m min over [0, F_max,m] of (c_m − s_m) F_m + Σ_k min over r of
+/// ((r / ρ_k)² − s_k r) = λᵀb − Σ_m F_max,m max(0, s_m − c_m) − Σ_k ρ_k² s_k² / 4, with
+/// s = Aᵀλ and c_m = w_m / F_max,m; the gap is the cost less g(λ). The test passes forces
+/// that meet the equalities to 1e-12 of their largest term (|b_r| and |x_i| max_r |a_ri|)
+/// with a gap of at most 1e-10 of the size of the terms summed (|λ_r b_r|, each variable's
+/// cost, its term of the dual and |s_i x_i|). Cases within 1 % of either line are not
+/// judged.
+#[test]
+fn the_linear_duality_gap_closes_at_the_optimum_only() {
+    let mut rng = Stream::new(202612255);
+    let (mut closed, mut open, mut off_rows) = (0, 0, 0);
+    for case in 0..3000 {
+        let c = constructed_linear(&mut rng);
+        let qp = &c.qp;
+        let (j, v, m) = (qp.rows, qp.vars, qp.muscles);
+        // Whether (x, λ) passes, or None within 1 % of a line.
+        let judge = |x: &[f64], lambda: &[f64]| -> Option<bool> {
+            let (mut cost, mut dual, mut size) = (0.0, 0.0, 0.0);
+            for r in 0..j {
+                dual += lambda[r] * qp.b[r];
+                size += (lambda[r] * qp.b[r]).abs();
+            }
+            for i in 0..v {
+                let s: f64 = (0..j).map(|r| qp.at[i * j + r] * lambda[r]).sum();
+                let f = qp.scale[i];
+                let (term, conj) = if i < m {
+                    (qp.weight[i] * x[i] / f, f * (s - qp.weight[i] / f).max(0.0))
+                } else {
+                    ((x[i] / f).powi(2), f * f * s * s / 4.0)
+                };
+                cost += term;
+                dual -= conj;
+                size += term.abs() + conj + (s * x[i]).abs();
+            }
+            let mut scale = qp.b.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            let mut miss = 0.0f64;
+            for i in 0..v {
+                scale = scale.max(x[i].abs() * qp.colmax[i]);
+            }
+            for r in 0..j {
+                miss = miss.max((qp.b[r] - (0..v).map(|i| qp.at[i * j + r] * x[i]).sum::<f64>()).abs());
+            }
+            let (gap, gap_line, rows_line) = (cost - dual, 1e-10 * size, 1e-12 * scale);
+            let at_line = |a: f64, line: f64| (a - line).abs() <= 0.01 * line && line > 0.0;
+            if at_line(gap, gap_line) || at_line(miss, rows_line) {
+                return None;
+            }
+            Some(gap <= gap_line && miss <= rows_line)
+        };
+        let mut tally = |x: &[f64], lambda: &[f64], what: &str| {
+            let Some(want) = judge(x, lambda) else { return };
+            assert_eq!(linear_gap_closed(qp, x, lambda), want, "case {case}: {what}");
+            if want {
+                closed += 1;
+            } else {
+                open += 1;
+            }
+        };
+        assert_eq!(judge(&c.x, &c.lambda), Some(true), "case {case}: the oracle at the optimum");
+        tally(&c.x, &c.lambda, "the optimum");
+        let lmax = c.lambda.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        let e = lmax * 10f64.powf(rng.range(-15.0, -3.0));
+        let moved: Vec<f64> = c.lambda.iter().map(|l| l + e * rng.range(-1.0, 1.0)).collect();
+        tally(&c.x, &moved, "λ moved");
+        let i = rng.below(m);
+        let f = qp.scale[i];
+        let d = f * 10f64.powf(rng.range(-16.0, -8.0));
+        let mut x = c.x.clone();
+        x[i] = if x[i] + d <= f { x[i] + d } else { x[i] - d };
+        let misses = judge(&x, &c.lambda).is_some_and(|ok| !ok);
+        tally(&x, &c.lambda, "a force moved");
+        off_rows += misses as usize;
+    }
+    assert!(closed > 3000 && open > 1500 && off_rows > 500, "{closed} {open} {off_rows}");
 }

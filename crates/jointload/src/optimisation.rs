@@ -748,10 +748,12 @@ impl Qp {
         true
     }
 
-    /// For p = 1: whether x (`w.x`, within the bounds and meeting the equalities) and the
-    /// multipliers λ close the duality gap of the linear problem,
+    /// For p = 1: whether x (`w.x`, within the bounds) and the multipliers λ close the
+    /// duality gap of the linear problem,
     /// Σ w F / F_max + Σ (r / ρ)² − [λᵀb − Σ_m F_max,m max(0, s_m − w_m / F_max,m)
-    /// − Σ_k ρ_k² s_k² / 4] with s = Aᵀλ, to 1e-10 of the size of its terms.
+    /// − Σ_k ρ_k² s_k² / 4] with s = Aᵀλ, to 1e-10 of the size of its terms (Σ_r |λ_r b_r|
+    /// plus, per variable, its cost, its term of the dual and |s_i x_i|), with x meeting the
+    /// equalities to 1e-12 of their largest term (|b_r| and |x_i| max_r |a_ri|).
     fn gap_closed(&self, lambda: &[f64], w: &Work) -> bool {
         let (j, v, m) = (self.rows, self.vars, self.muscles);
         let mut primal = 0.0;
@@ -2004,4 +2006,29 @@ pub fn exact_active_set(qp: &Qp, x: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
     w.x[..qp.vars].copy_from_slice(&x[..qp.vars]);
     let mut lambda = vec![0.0; qp.rows];
     polish::<0>(qp, &mut lambda, &mut w).then(|| (w.x[..qp.vars].to_vec(), lambda))
+}
+
+/// For p = 1: the exact solution of the active set of `x` (each muscle at a bound stays
+/// there, the free ones and the reserves solve the linear programme's stationarity and the
+/// equalities), as the proximal steps' finish finds it: its forces and multipliers when they
+/// meet the linear programme's KKT conditions, else None. Exposed for the tests; not part of
+/// the API.
+#[doc(hidden)]
+pub fn linear_active_set(qp: &Qp, x: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
+    let mut w = Work::default();
+    w.size(qp.rows, qp.vars);
+    w.x[..qp.vars].copy_from_slice(&x[..qp.vars]);
+    let mut lambda = vec![0.0; qp.rows];
+    qp.finish_linear(&mut lambda, &mut w).then(|| (w.x[..qp.vars].to_vec(), lambda))
+}
+
+/// For p = 1: whether forces `x` and multipliers `lambda` close the linear programme's
+/// duality gap, as the proximal steps' second test decides it. Exposed for the tests; not
+/// part of the API.
+#[doc(hidden)]
+pub fn linear_gap_closed(qp: &Qp, x: &[f64], lambda: &[f64]) -> bool {
+    let mut w = Work::default();
+    w.size(qp.rows, qp.vars);
+    w.x[..qp.vars].copy_from_slice(&x[..qp.vars]);
+    qp.gap_closed(lambda, &w)
 }
