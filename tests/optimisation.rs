@@ -1593,12 +1593,14 @@ fn every_sample_starts_from_its_predecessor() {
 /// the step is its zero (the dual's maximum along the line), or 0 when q'(0) ≤ 0. Against bisection on the
 /// sign of q'(t), evaluated from its definition, on 3,000 random problems of 1 to 4 joints and 1 to 6
 /// muscles, with and without reserves (without them q' can stay positive: the step is then unbounded), and
-/// with proximal centres (p = 1's subproblems) in some, from random multipliers or from zero. Bisection brackets the zero to a few ulps: the two
-/// must agree to 1e-9 of t.
+/// with proximal centres (p = 1's subproblems) in some, some of them exactly on a bound, from random
+/// multipliers or from zero (where a muscle then sits exactly on a kink), with no torque in some. Bisection
+/// brackets the zero to a few ulps: the two must agree to 1e-9 of t, but where the slope is exactly 0 from
+/// the zero on (the dual flat: every muscle clipped and no torque), where any step from there is a maximiser.
 #[test]
 fn the_exact_line_step_is_the_dual_maximum_along_the_step() {
     let mut rng = Stream::new(202612252);
-    let (mut interior, mut beyond, mut unbounded, mut none) = (0, 0, 0, 0);
+    let (mut interior, mut beyond, mut unbounded, mut none, mut flat) = (0, 0, 0, 0, 0);
     for _ in 0..3000 {
         let j = 1 + rng.below(4);
         let m = 1 + rng.below(6);
@@ -1614,12 +1616,25 @@ fn the_exact_line_step_is_the_dual_maximum_along_the_step() {
         for k in 0..v - m {
             at[(m + k) * j + k] = 1.0;
         }
-        let b: Vec<f64> = (0..j).map(|_| 100.0 * (rng.unit() - 0.5)).collect();
+        // No torque in a tenth of the problems: from λ = 0 the slope is then exactly 0.
+        let unloaded = rng.unit() < 0.1;
+        let b: Vec<f64> = (0..j).map(|_| if unloaded { 0.0 } else { 100.0 * (rng.unit() - 0.5) }).collect();
         let fmax: Vec<f64> = (0..m).map(|_| 10f64.powf(2.0 + 1.5 * rng.unit())).collect();
         let rho: Vec<f64> = (0..v - m).map(|_| 1.0 + 30.0 * rng.unit()).collect();
         let weight: Vec<f64> = (0..v).map(|i| if i < m { 0.5 + 1.5 * rng.unit() } else { 1.0 }).collect();
-        let offset: Vec<f64> =
-            (0..v).map(|i| if prox && i < m { fmax[i] * (1.2 * rng.unit() - 0.1) } else { 0.0 }).collect();
+        // A proximal centre exactly on a bound in half the cases: from λ = 0 (below) the muscle
+        // then sits exactly on that kink, at 0 or at F_max.
+        let offset: Vec<f64> = (0..v)
+            .map(|i| {
+                let u = rng.unit();
+                match (prox && i < m, u) {
+                    (false, _) => 0.0,
+                    (true, u) if u < 0.25 => 0.0,
+                    (true, u) if u < 0.5 => fmax[i],
+                    (true, _) => fmax[i] * (1.2 * rng.unit() - 0.1),
+                }
+            })
+            .collect();
         let mut qp = Qp {
             rows: j,
             vars: v,
@@ -1637,9 +1652,10 @@ fn the_exact_line_step_is_the_dual_maximum_along_the_step() {
         };
         qp.curvatures();
         qp.column_sizes();
-        // λ = 0 in a fifth of the problems: the cold start, where every muscle without a proximal
-        // centre sits exactly at its kink (y = 0), entering or not as the step moves it.
-        let cold = rng.unit() < 0.2;
+        // λ = 0 in a third of the problems: the cold start, where every muscle sits exactly at
+        // its centre (y = o, at 0 without a proximal centre), on a kink or not, entering or not
+        // as the step moves it.
+        let cold = rng.unit() < 0.3;
         let lambda: Vec<f64> = (0..j).map(|_| if cold { 0.0 } else { 0.5 * (rng.unit() - 0.5) }).collect();
         let step: Vec<f64> = (0..j).map(|_| rng.unit() - 0.5).collect();
         // q'(t) from its definition.
@@ -1685,6 +1701,13 @@ fn the_exact_line_step_is_the_dual_maximum_along_the_step() {
             }
         }
         let want = 0.5 * (lo + hi);
+        // Past `want` the slope is ≤ 0 and falls: where it is exactly 0 at `got` it is 0 all the
+        // way from `want` (every muscle clipped, no torque left along the step), and every step
+        // from `want` on, ∞ included, is a maximiser.
+        if got > want && slope(got.min(1e300)) == 0.0 {
+            flat += 1;
+            continue;
+        }
         assert!((got - want).abs() <= 1e-9 * want, "step {got} vs {want} (slope there {})", slope(got));
         // Where the maximum lies: before or past the last breakpoint (every clipped variable settled).
         let settled = (0..m).all(|i| {
@@ -1703,8 +1726,8 @@ fn the_exact_line_step_is_the_dual_maximum_along_the_step() {
     }
     // Each case is reached often.
     assert!(
-        interior >= 300 && beyond >= 100 && unbounded >= 30 && none >= 300,
-        "{interior} {beyond} {unbounded} {none}"
+        interior >= 300 && beyond >= 100 && unbounded >= 30 && none >= 300 && flat >= 5,
+        "{interior} {beyond} {unbounded} {none} {flat}"
     );
 }
 
