@@ -1985,7 +1985,9 @@ enum Path {
 /// The exact step of the Newton loop's line search for quadratic terms: the t ≥ 0 that
 /// maximises the dual along `lambda` + t · `step`: 0 if it does not ascend; if it ascends
 /// without bound, ∞ or a step far past the last breakpoint (the slope's rate, zero there, can
-/// be left at rounding size), which the line search, taking steps below 1 only, treats alike.
+/// be left at rounding size); ∞ also where the dual is flat from its maximum on (no torque
+/// along the step, every muscle clipped): the line search, taking steps below 1 only, treats
+/// these alike.
 /// Exposed for the tests, which check it against bisection; not part of the API.
 #[doc(hidden)]
 pub fn exact_line_step(qp: &Qp, lambda: &[f64], step: &[f64]) -> f64 {
