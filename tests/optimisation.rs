@@ -1595,8 +1595,9 @@ fn every_sample_starts_from_its_predecessor() {
 /// muscles, with and without reserves (without them q' can stay positive: the step is then unbounded), and
 /// with proximal centres (p = 1's subproblems) in some, some of them exactly on a bound, from random
 /// multipliers or from zero (where a muscle then sits exactly on a kink), with no torque in some. Bisection
-/// brackets the zero to a few ulps: the two must agree to 1e-9 of t, but where the slope is exactly 0 from
-/// the zero on (the dual flat: every muscle clipped and no torque), where any step from there is a maximiser.
+/// brackets the zero to a few ulps: the two must agree to 1e-9 of t, except where the slope is exactly 0
+/// from the zero on (the dual flat: every muscle clipped and no torque): there any step from the zero on is
+/// a maximiser.
 #[test]
 fn the_exact_line_step_is_the_dual_maximum_along_the_step() {
     let mut rng = Stream::new(202612252);
@@ -1906,10 +1907,11 @@ struct ConstructedLinear {
 /// The multipliers λ* are drawn first; each muscle's moment arms are then made to give it
 /// (Aᵀλ*)_m = c_m (1 − μ) at 0, c_m (1 + μ) at F_max, or exactly c_m when free, with
 /// c_m = w_m / F_max,m its cost per unit of force and μ between 1e-6 and 0.5; the free ones
-/// (as many as the rows, or with reserves any number up to it) get forces anywhere inside
+/// (as many as the rows, or, with reserves or in 15 % of the problems, any number up to it) get forces anywhere inside
 /// their bounds, down to 1e-12 of F_max from either; a reserve k gets r_k = ρ_k² λ*_k / 2; and
-/// the torques are b = A x. Some problems have degenerate muscles, at a bound with s_m = c_m
-/// exactly (μ = 0), and some no load at all (λ* = 0, every muscle at 0, b = 0). The KKT conditions of the linear programme hold at (x, λ*): x
+/// the torques are b = A x ("exactly" up to the rounding of the construction, a few ulps).
+/// Some problems have degenerate muscles, at a bound with s_m = c_m exactly (μ = 0), and some
+/// no load at all (λ* = 0, every muscle at 0, b = 0). The KKT conditions of the linear programme hold at (x, λ*): x
 /// minimises the Lagrangian Σ c_m F_m + Σ (r_k / ρ_k)² − λ*ᵀ(A x − b) over the bounds (a
 /// muscle's term (c_m − s_m) F_m is smallest at 0 when s_m < c_m, at F_max when s_m > c_m,
 /// and the same anywhere when s_m = c_m; a reserve's at 2 r_k / ρ_k² = λ*_k) and meets the
@@ -2053,6 +2055,8 @@ fn the_linear_finish_proves_the_optimum_or_refuses() {
         // its condition allows. There the point must meet the bounds and the equalities and
         // cost no more than the optimum's plus what those tolerances allow: it is optimal for
         // costs within 1e-9 of c, so within 2e-9 Σ c_m F_max,m = 2e-9 Σ w_m of the optimum.
+        // Twice that, and 1e-12 of the cost, allow for the finish's other tolerances (the free
+        // muscles' stationarity to 1e-10 of its terms, the equalities to 1e-12 of theirs).
         let clear = (0..m).all(|i| !c.free[i] || (c.x[i] > 1e-8 * qp.scale[i] && c.x[i] < (1.0 - 1e-8) * qp.scale[i]));
         let best: f64 = (0..v).map(|i| qp.cost(i, c.x[i])).sum();
         let slack = 4e-9 * qp.weight[..m].iter().sum::<f64>() + 1e-12 * best;
@@ -2154,8 +2158,8 @@ fn the_linear_finish_proves_the_optimum_or_refuses() {
 /// s = Aᵀλ and c_m = w_m / F_max,m; the gap is the cost less g(λ). The test passes forces
 /// that meet the equalities to 1e-12 of their largest term (|b_r| and |x_i| max_r |a_ri|)
 /// with a gap of at most 1e-10 of the size of the terms summed (|λ_r b_r|, each variable's
-/// cost, its term of the dual and |s_i x_i|). Cases within 1 % of either line are not
-/// judged.
+/// cost, its term of the dual and |s_i x_i|): the solver's documented tolerances, transcribed.
+/// Cases within 1 % of either line are not judged.
 #[test]
 fn the_linear_duality_gap_closes_at_the_optimum_only() {
     let mut rng = Stream::new(202612255);

@@ -1985,9 +1985,9 @@ enum Path {
 /// The exact step of the Newton loop's line search for quadratic terms: the t ≥ 0 that
 /// maximises the dual along `lambda` + t · `step`: 0 if it does not ascend; if it ascends
 /// without bound, ∞ or a step far past the last breakpoint (the slope's rate, zero there, can
-/// be left at rounding size); ∞ also where the dual is flat from its maximum on (no torque
-/// along the step, every muscle clipped): the line search, taking steps below 1 only, treats
-/// these alike.
+/// be left at rounding size); where the dual is flat from its maximum on (no torque along the
+/// step, every muscle clipped), ∞ or a step from there on: the line search, taking steps
+/// below 1 only, treats these alike.
 /// Exposed for the tests, which check it against bisection; not part of the API.
 #[doc(hidden)]
 pub fn exact_line_step(qp: &Qp, lambda: &[f64], step: &[f64]) -> f64 {
@@ -2012,7 +2012,8 @@ pub fn exact_active_set(qp: &Qp, x: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
 
 /// For p = 1: the exact solution of the active set of `x` (each muscle at a bound stays
 /// there, the free ones and the reserves solve the linear programme's stationarity and the
-/// equalities), as the proximal steps' finish finds it: its forces and multipliers when they
+/// equalities; a free muscle whose column depends on the others' is held at its force), as
+/// the proximal steps' finish finds it: its forces and multipliers when they
 /// meet the linear programme's KKT conditions, else None. Exposed for the tests; not part of
 /// the API.
 #[doc(hidden)]
