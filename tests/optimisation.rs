@@ -1361,32 +1361,10 @@ fn constructed(rng: &mut Stream) -> Constructed {
     let mut scale = f.clone();
     let mut weights = weight.clone();
     if let Some(rho) = &rho {
-        for k in 0..j {
-            at.extend((0..j).map(|r| if r == k { 1.0 } else { 0.0 }));
-            x.push(lambda[k] * rho[k] * rho[k] / 2.0);
-            scale.push(rho[k]);
-            weights.push(1.0);
-        }
+        add_reserves(rho, &lambda, &mut at, &mut x, &mut scale, &mut weights);
     }
     let v = x.len();
-    let b: Vec<f64> = (0..j).map(|r| (0..v).map(|i| at[i * j + r] * x[i]).sum()).collect();
-    let mut qp = Qp {
-        rows: j,
-        vars: v,
-        muscles: m,
-        at,
-        b,
-        weight: weights,
-        scale,
-        exponent: 2.0,
-        quadratic: true,
-        offset: vec![0.0; v],
-        prox: false,
-        curv: vec![],
-        colmax: vec![],
-    };
-    qp.curvatures();
-    qp.column_sizes();
+    let qp = constructed_qp(j, m, at, &x, weights, scale, 2.0);
     // A C Aᵀ over the variables inside their bounds by more than 1e-6 of F_max.
     let mut k = DMatrix::<f64>::zeros(j, j);
     for i in 0..v {
@@ -1398,6 +1376,50 @@ fn constructed(rng: &mut Stream) -> Constructed {
     let eig = k.symmetric_eigenvalues();
     let well_posed = eig.min() > 0.0 && eig.max() <= 1e6 * eig.min();
     Constructed { qp, x, well_posed, degenerate }
+}
+
+/// Reserve k, the unit column of row k, at its minimiser r_k = λ_k ρ_k² / 2 (2 r_k / ρ_k² =
+/// λ_k), appended to a constructed problem's columns, forces, scales and weights.
+fn add_reserves(
+    rho: &[f64],
+    lambda: &[f64],
+    at: &mut Vec<f64>,
+    x: &mut Vec<f64>,
+    scale: &mut Vec<f64>,
+    weights: &mut Vec<f64>,
+) {
+    let j = lambda.len();
+    for k in 0..j {
+        at.extend((0..j).map(|r| if r == k { 1.0 } else { 0.0 }));
+        x.push(lambda[k] * rho[k] * rho[k] / 2.0);
+        scale.push(rho[k]);
+        weights.push(1.0);
+    }
+}
+
+/// A constructed problem's `Qp` (p = 2, or p = 1 with its proximal centres at 0), its torques
+/// b = A x.
+fn constructed_qp(j: usize, m: usize, at: Vec<f64>, x: &[f64], weight: Vec<f64>, scale: Vec<f64>, exponent: f64) -> Qp {
+    let v = x.len();
+    let b: Vec<f64> = (0..j).map(|r| (0..v).map(|i| at[i * j + r] * x[i]).sum()).collect();
+    let mut qp = Qp {
+        rows: j,
+        vars: v,
+        muscles: m,
+        at,
+        b,
+        weight,
+        scale,
+        exponent,
+        quadratic: true,
+        offset: vec![0.0; v],
+        prox: exponent == 1.0,
+        curv: vec![],
+        colmax: vec![],
+    };
+    qp.curvatures();
+    qp.column_sizes();
+    qp
 }
 
 /// The constructed problems solved cold (λ = 0) and warm (from the previous problem's
@@ -1985,16 +2007,10 @@ fn constructed_linear(rng: &mut Stream) -> ConstructedLinear {
     let mut scale = f.clone();
     let mut weights = weight.clone();
     if reserves {
-        for k in 0..j {
-            let rho = 10f64.powf(rng.range(0.0, 2.0));
-            at.extend((0..j).map(|r| if r == k { 1.0 } else { 0.0 }));
-            x.push(rho * rho * lambda[k] / 2.0);
-            scale.push(rho);
-            weights.push(1.0);
-        }
+        let rho: Vec<f64> = (0..j).map(|_| 10f64.powf(rng.range(0.0, 2.0))).collect();
+        add_reserves(&rho, &lambda, &mut at, &mut x, &mut scale, &mut weights);
     }
     let v = x.len();
-    let b: Vec<f64> = (0..j).map(|r| (0..v).map(|i| at[i * j + r] * x[i]).sum()).collect();
     // The optimal set's system, as the finish solves it: [A_F D; 0 A_Fᵀ] (F_F, λ) =
     // (b − A_U F_U, c_F), D = diag(ρ² / 2) of the reserves.
     let mut sys = DMatrix::<f64>::zeros(j + nf, nf + j);
@@ -2009,23 +2025,7 @@ fn constructed_linear(rng: &mut Stream) -> ConstructedLinear {
     }
     let sv = sys.singular_values();
     let well_posed = sv.min() > 0.0 && sv.max() <= 1e6 * sv.min();
-    let mut qp = Qp {
-        rows: j,
-        vars: v,
-        muscles: m,
-        at,
-        b,
-        weight: weights,
-        scale,
-        exponent: 1.0,
-        quadratic: true,
-        offset: vec![0.0; v],
-        prox: true,
-        curv: vec![],
-        colmax: vec![],
-    };
-    qp.curvatures();
-    qp.column_sizes();
+    let qp = constructed_qp(j, m, at, &x, weights, scale, 1.0);
     ConstructedLinear { qp, x, lambda, free, well_posed, degenerate }
 }
 
