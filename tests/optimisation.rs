@@ -1460,15 +1460,7 @@ fn constructed_optima_degenerate_and_ill_conditioned_are_found() {
             solved += 1;
             let x = w.solution()[..v].to_vec();
             let col = |i: usize| &qp.at[i * j..(i + 1) * j];
-            let mut size = qp.b.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-            let mut res = qp.b.clone();
-            for i in 0..v {
-                for r in 0..j {
-                    res[r] -= col(i)[r] * x[i];
-                }
-                size = size.max(x[i].abs() * qp.colmax[i]);
-            }
-            let worst = res.iter().fold(0.0f64, |a, g| a.max(g.abs()));
+            let (worst, size) = equalities_miss(qp, &x);
             assert!(worst <= 1e-11 * size, "{at}: residual {worst:e} of {size:e}");
             for i in 0..v {
                 let s: f64 = (0..j).map(|r| col(i)[r] * lambda[r]).sum();
@@ -1899,15 +1891,23 @@ fn clean_solution(qp: &Qp, x: &[f64], freed: &[bool]) -> bool {
             y[i] >= f * (1.0 - tol)
         }
     });
+    let (worst, size) = equalities_miss(qp, &sol);
+    kkt && worst <= 1e-13 * size
+}
+
+/// The equalities at `x`: the largest |b_r − (A x)_r| (the terms subtracted one by one, as
+/// the solver does) and the largest of their terms, |b_r| and |x_i| max_r |a_ri|.
+fn equalities_miss(qp: &Qp, x: &[f64]) -> (f64, f64) {
+    let (j, v) = (qp.rows, qp.vars);
     let mut size = qp.b.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     let mut res = qp.b.clone();
     for i in 0..v {
         for r in 0..j {
-            res[r] -= qp.at[i * j + r] * sol[i];
+            res[r] -= qp.at[i * j + r] * x[i];
         }
-        size = size.max(sol[i].abs() * qp.colmax[i]);
+        size = size.max(x[i].abs() * qp.colmax[i]);
     }
-    kkt && res.iter().all(|g| g.abs() <= 1e-13 * size)
+    (res.iter().fold(0.0f64, |a, g| a.max(g.abs())), size)
 }
 
 /// A p = 1 problem whose optimum is known by construction, with that optimum.
@@ -2073,15 +2073,11 @@ fn the_linear_finish_proves_the_optimum_or_refuses() {
                 }
                 return;
             }
-            let mut size = qp.b.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-            for i in 0..v {
-                assert!(i >= m || (x[i] >= 0.0 && x[i] <= qp.scale[i]), "case {case} ({at}): muscle {i} at {}", x[i]);
-                size = size.max(x[i].abs() * qp.colmax[i]);
+            for i in 0..m {
+                assert!(x[i] >= 0.0 && x[i] <= qp.scale[i], "case {case} ({at}): muscle {i} at {}", x[i]);
             }
-            for r in 0..j {
-                let res = qp.b[r] - (0..v).map(|i| qp.at[i * j + r] * x[i]).sum::<f64>();
-                assert!(res.abs() <= 2e-12 * size, "case {case} ({at}): row {r} misses by {res}");
-            }
+            let (worst, size) = equalities_miss(qp, x);
+            assert!(worst <= 2e-12 * size, "case {case} ({at}): the equalities miss by {worst}");
             let cost: f64 = (0..v).map(|i| qp.cost(i, x[i])).sum();
             assert!(cost <= best + slack, "case {case} ({at}): cost {cost} against the optimum's {best}");
         };
@@ -2187,14 +2183,7 @@ fn the_linear_duality_gap_closes_at_the_optimum_only() {
                 dual -= conj;
                 size += term.abs() + conj + (s * x[i]).abs();
             }
-            let mut scale = qp.b.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-            let mut miss = 0.0f64;
-            for i in 0..v {
-                scale = scale.max(x[i].abs() * qp.colmax[i]);
-            }
-            for r in 0..j {
-                miss = miss.max((qp.b[r] - (0..v).map(|i| qp.at[i * j + r] * x[i]).sum::<f64>()).abs());
-            }
+            let (miss, scale) = equalities_miss(qp, x);
             let (gap, gap_line, rows_line) = (cost - dual, 1e-10 * size, 1e-12 * scale);
             let at_line = |a: f64, line: f64| (a - line).abs() <= 0.01 * line && line > 0.0;
             if at_line(gap, gap_line) || at_line(miss, rows_line) {
